@@ -11,6 +11,7 @@
 //! | [`log`]        | MCAP recording, info, CSV export, recovery (the only layer naming mcap) |
 //! | [`capture`]    | the controller observer that feeds the recorder (FK of every frame)  |
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
+//! | [`repl`]       | `robosim repl`, the teach-in REPL (the only layer naming rustyline)  |
 //! | [`cli`]        | the `robosim` command line                                           |
 //!
 //! Dependencies point downwards: `math` ← `model` ← `kinematics` ← `script` ← `cli`;
@@ -25,5 +26,6 @@ pub mod log;
 pub mod math;
 pub mod model;
 pub mod motion;
+pub mod repl;
 pub mod script;
 pub mod world;

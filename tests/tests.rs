@@ -27,3 +27,5 @@ mod motion;
 mod world;
 // MCAP recording: read-back, determinism, errors, Ctrl-C, hard kill and `log recover`.
 mod log;
+// The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
+mod repl;

@@ -1,5 +1,5 @@
-//! The command line: argument parsing (clap) and the subcommands `run`, `check`, `fk`, `ik`,
-//! `jacobian` and `log`.
+//! The command line: argument parsing (clap) and the subcommands `run`, `repl`, `check`, `fk`,
+//! `ik`, `jacobian` and `log`.
 //!
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
@@ -10,6 +10,7 @@ mod ik;
 mod jacobian;
 mod joints;
 mod log;
+mod repl;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -104,6 +105,17 @@ enum Command {
         #[command(flatten)]
         log: LogArgs,
     },
+    /// The teach-in REPL: jog, teach, try moves, and save the session as a program.
+    Repl {
+        #[command(flatten)]
+        args: ScriptArgs,
+        /// Points file (TOML) to load at the start.
+        #[arg(long, value_name = "FILE")]
+        points: Option<PathBuf>,
+        /// Record the session to this MCAP file (simulated time).
+        #[arg(long, value_name = "FILE")]
+        log: Option<PathBuf>,
+    },
     /// Inspect, export and repair MCAP recordings.
     Log {
         #[command(subcommand)]
@@ -185,6 +197,13 @@ pub fn run() -> anyhow::Result<ExitCode> {
             };
             run::run(&script, &opts)
         }
+        Command::Repl { args, points, log } => repl::repl(
+            robosim::script::ScriptOptions {
+                log,
+                ..args.options()
+            },
+            points,
+        ),
         Command::Log { command } => match command {
             LogCommand::Info { file } => log::info(&file),
             LogCommand::Export {

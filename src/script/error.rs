@@ -195,7 +195,7 @@ fn fn_name(sig: &str) -> &str {
 }
 
 /// Registered signatures of functions called `name` (ours first, then Rhai's standard ones).
-fn signatures_named(engine: &Engine, name: &str) -> Vec<String> {
+pub(crate) fn signatures_named(engine: &Engine, name: &str) -> Vec<String> {
     if name.is_empty() {
         return Vec::new();
     }

@@ -6,6 +6,8 @@
 //! | `mod.rs`               | [`ScriptOptions`], [`run_file`], [`run_source`], engine limits  |
 //! | `sandbox.rs`           | which files a script may reach: imports and robot files         |
 //! | `error.rs`             | [`ScriptError`] and the translation of Rhai errors into it      |
+//! | `session.rs`           | [`Session`]: one engine and scope kept across typed lines (the REPL) |
+//! | `journal.rs`           | the teach journal: a session's motions and points as a program  |
 //! | `bindings/`            | the script API: units, vectors, rotations, poses, frames, robots, IK, assertions |
 //!
 //! A script can read nothing but modules next to the file being run and robot files
@@ -15,9 +17,12 @@
 
 mod bindings;
 mod error;
+pub mod journal;
 mod sandbox;
+pub mod session;
 
 pub use error::ScriptError;
+pub use session::{LineOutcome, Session};
 
 use crate::log::{Level, RecordRate, Recorder, RecorderOptions};
 use rhai::{Dynamic, Engine, Scope};
@@ -150,7 +155,7 @@ fn run(
         ),
         None => None,
     };
-    let (engine, cell) = build_engine(import_dir, opts, print);
+    let (engine, cell, _journal) = build_engine(import_dir, opts, print);
     {
         let mut g = cell.borrow_mut();
         g.origin = origin.to_string();
@@ -192,12 +197,17 @@ fn run(
     }
 }
 
+/// The teach-in commands and their one-line descriptions (for the REPL's `:help`).
+pub fn teach_help() -> &'static [(&'static str, &'static str)] {
+    bindings::teach::HELP
+}
+
 /// A fresh engine with the sandbox, the limits and all bindings.
 fn build_engine(
     import_dir: Option<PathBuf>,
     opts: &ScriptOptions,
     print: PrintSink,
-) -> (Engine, bindings::SharedCell) {
+) -> (Engine, bindings::SharedCell, journal::SharedJournal) {
     let mut engine = Engine::new();
     engine.set_module_resolver(sandbox::ImportResolver::new(import_dir.clone()));
     engine.disable_symbol("eval");
@@ -220,6 +230,8 @@ fn build_engine(
         scene: opts.scene.clone(),
     };
     let cell = bindings::register_all(&mut engine, Rc::new(files), import_dir);
+    let journal = journal::Journal::new();
+    bindings::register_teach(&mut engine, &cell, journal.clone());
     // Printed lines also go to the recording in progress, if any.
     let slot = cell.borrow().log.clone();
     let sink = print.clone();
@@ -246,5 +258,5 @@ fn build_engine(
             }
         }
     });
-    (engine, cell)
+    (engine, cell, journal)
 }

@@ -213,7 +213,7 @@ fn options(m: &Map) -> Fallible<MoveOptions> {
 /// Jerk limit of the normalised path parameter when a script asks for "scurve" without one.
 pub const DEFAULT_JERK: Real = 50.0;
 
-fn target(c: &Controller, v: &Dynamic) -> Fallible<Target> {
+pub(super) fn target(c: &Controller, v: &Dynamic) -> Fallible<Target> {
     if let Some(a) = v.read_lock::<Array>() {
         return Ok(Target::Joints(num_vec(&a, "joints")?));
     }

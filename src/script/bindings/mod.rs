@@ -12,6 +12,7 @@ mod frames;
 mod ik;
 mod math;
 mod robot;
+pub(crate) mod teach;
 mod units;
 mod world;
 
@@ -62,6 +63,16 @@ pub fn register_all(
     assert::register(engine);
     display::register(engine);
     cell
+}
+
+/// Registers the teach-in commands (jogs, undo, status, help); `journal` keeps what
+/// `undo()` can take back (filled only when a REPL session observes the controller).
+pub fn register_teach(
+    engine: &mut Engine,
+    cell: &SharedCell,
+    journal: crate::script::journal::SharedJournal,
+) {
+    teach::register(engine, cell.clone(), journal);
 }
 
 /// Completes the program's last (blended) move and reports what the controller did.
