@@ -269,11 +269,15 @@ fn piped_input_runs_line_by_line_and_a_bad_line_keeps_the_session() {
 
 #[test]
 fn jogs_move_along_and_about_the_world_base_and_tool_axes() {
-    // Base frame turned 90° about world z: world +x is base −y (Rz(−90°)·x̂), world z is
+    // Joint 1 of the UR5 turns about the base z axis through the origin: the TCP position
+    // rotates by Rz(15°). Then the base frame turned 90° about world z: world +x is base −y (Rz(−90°)·x̂), world z is
     // base z. Tool z is the TCP's own third column.
     let dir = tempfile::tempdir().unwrap();
     let input = format!(
-        "{START}\nset_base(pose(rot_z(deg(90))))\n\
+        "{START}\n\
+         let t0 = tcp(); jog_joint(1, deg(15));\n\
+         assert_near(tcp().translation, rot_z(deg(15)) * t0.translation, 1e-9); print(\"joint 1 ok\");\n\
+         set_base(pose(rot_z(deg(90))))\n\
          let t0 = tcp(); jog_lin(\"x\", 0.01, \"world\"); let d = tcp().translation - t0.translation;\n\
          assert_near(d, vec3(0.0, -0.01, 0.0), 1e-9); print(\"world ok\");\n\
          let t0 = tcp(); jog_lin(\"x\", 0.01); let d = tcp().translation - t0.translation;\n\
@@ -287,11 +291,12 @@ fn jogs_move_along_and_about_the_world_base_and_tool_axes() {
          assert_near(tcp().rotation, t0.rotation * rot_x(deg(-5)), 1e-9); print(\"rot tool ok\");\n\
          let q0 = joints(); jog_joint(6, deg(3)); undo();\n\
          assert_near(joints(), q0, 1e-12); print(\"undo ok\");\n\
-         undo(); undo(); undo(); undo(); undo(); undo(); undo(); print(\"too many undos\");\n"
+         undo(); undo(); undo(); undo(); undo(); undo(); undo(); undo(); print(\"too many undos\");\n"
     );
     let out = piped(dir.path(), &input);
     let o = stdout(&out);
     for ok in [
+        "joint 1 ok",
         "world ok",
         "base ok",
         "tool ok",
@@ -305,7 +310,7 @@ fn jogs_move_along_and_about_the_world_base_and_tool_axes() {
             stderr(&out)
         );
     }
-    // START and five jogs (the jog_joint was undone): the seventh undo has nothing left.
+    // START and six jogs (the last jog_joint was undone): the eighth undo has nothing left.
     assert!(
         stderr(&out).contains("undo: no motion to undo"),
         "{}",
