@@ -183,6 +183,7 @@ fn a_terminal_session_jogs_teaches_recovers_and_saves_a_program_run_replays() {
     p.exp_string("n true pick Pick").unwrap();
 
     // Ctrl-C at the prompt clears the line: the half-typed text never runs.
+    p.exp_string("ur5> ").unwrap();
     p.send("this is not rhai").unwrap();
     p.flush().unwrap();
     std::thread::sleep(std::time::Duration::from_millis(200));
@@ -198,6 +199,9 @@ fn a_terminal_session_jogs_teaches_recovers_and_saves_a_program_run_replays() {
     p.send_line("}").unwrap();
     p.send_line("lift(mm(20))").unwrap();
     p.exp_string("tcp (").unwrap();
+    // Control keys go to the line editor only once it shows its prompt again (in between,
+    // the terminal is cooked and the kernel would take Ctrl-D as end-of-file).
+    p.exp_string("ur5> ").unwrap();
 
     // Ctrl-D with unsaved points asks first; "n" keeps the session.
     p.send_control('d').unwrap();
@@ -209,6 +213,7 @@ fn a_terminal_session_jogs_teaches_recovers_and_saves_a_program_run_replays() {
     let (_, fin) = p.exp_regex(r"final \[\[[^\n]*\]\]").unwrap();
     p.send_line(":save prog.rhai").unwrap();
     p.exp_string("saved prog.rhai").unwrap();
+    p.exp_string("ur5> ").unwrap();
     p.send_control('d').unwrap();
     p.exp_eof().unwrap();
 
@@ -375,6 +380,24 @@ save_points(\"session.toml\")
     let text = std::fs::read_to_string(dir.path().join("replayed.toml")).unwrap();
     assert!(text.contains("xyz = [0.0, 0.0, 50.0]"), "{text}");
     assert!(text.contains("gripper = \"open\""), "{text}");
+}
+
+#[test]
+fn try_move_reports_instead_of_failing_and_reteach_needs_an_existing_point() {
+    let dir = tempfile::tempdir().unwrap();
+    // 5 m away is beyond the UR5's reach (0.82 m): try_move returns the reason as text.
+    let input = format!(
+        "{START}\nlet q0 = joints(); let r = try_move(pose(5.0, 0.0, 0.0)); print(`try ${{r.contains(\"beyond the reach\")}}`);\n\
+         assert_near(joints(), q0, 0.0); print(`back ${{try_move(q0) == ()}}`);\n\
+         teach(\"R\"); jog_joint(2, deg(1)); reteach(\"R\"); assert_near(point(\"R\").joints, joints(), 0.0); print(\"reteach ok\");\n\
+         reteach(\"nope\")\n"
+    );
+    let out = piped(dir.path(), &input);
+    let (o, e) = (stdout(&out), stderr(&out));
+    for want in ["try true", "back true", "reteach ok", "re-taught R"] {
+        assert!(o.lines().any(|l| l == want), "{want} missing:\n{o}\n{e}");
+    }
+    assert!(e.contains("no taught point named \"nope\""), "{e}");
 }
 
 #[test]

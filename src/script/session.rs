@@ -132,13 +132,14 @@ impl Session {
         self.after_input(src, start, controller_replaced, result.is_ok());
         let j = self.journal.borrow();
         let moved = j.motions > motions;
-        let taught: Vec<(String, bool)> = j.entries[start.min(j.entries.len())..]
-            .iter()
-            .filter_map(|e| match e {
-                Entry::Teach { name, .. } => Some((name.clone(), before.contains(name))),
-                _ => None,
-            })
-            .collect();
+        let mut seen = before;
+        let mut taught: Vec<(String, bool)> = Vec::new();
+        for e in &j.entries[start.min(j.entries.len())..] {
+            if let Entry::Teach { name, .. } = e {
+                taught.push((name.clone(), seen.contains(name)));
+                seen.push(name.clone());
+            }
+        }
         let did = moved || j.teaches > teaches;
         drop(j);
         let value = result?;
