@@ -250,7 +250,8 @@ fn piped_input_runs_line_by_line_and_a_bad_line_keeps_the_session() {
     let dir = tempfile::tempdir().unwrap();
     let input = format!(
         "{START}\nlet a = 2;\nfn twice(x) {{\n  x * 2\n}}\nmove_lin(P9)\nprint(twice(a))\n\
-         jog_joint(\"shoulder_pan\", deg(-5))\nprint(joints()[0] == deg(-5))\n"
+         jog_joint(\"shoulder_pan\", deg(-5))\nprint(joints()[0] == deg(-5))\n\
+         fn f() {{ 1 }}\nfn f() {{ 2 }}\nprint(`f ${{f()}}`)\nlet z = 5; nope()\nprint(`z ${{z}}`)\n"
     );
     let out = piped(dir.path(), &input);
     let (o, e) = (stdout(&out), stderr(&out));
@@ -265,6 +266,11 @@ fn piped_input_runs_line_by_line_and_a_bad_line_keeps_the_session() {
     // Variables and functions from before the error are still there.
     assert!(o.lines().any(|l| l == "4"), "{o}");
     assert!(o.lines().any(|l| l == "true"), "{o}");
+    // A later definition replaces an earlier one; a variable defined before the error of
+    // the same input stays.
+    assert!(o.lines().any(|l| l == "f 2"), "{o}");
+    assert!(o.lines().any(|l| l == "z 5"), "{o}");
+    assert!(e.contains("function not found: nope ()"), "{e}");
     assert_eq!(
         out.status.code(),
         Some(1),
