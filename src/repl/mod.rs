@@ -176,7 +176,7 @@ impl Repl {
             n.robots = self.session.robot_names();
         }
         if n.signatures.is_empty() {
-            n.signatures = signatures(self.session.engine());
+            n.signatures = self.session.function_hints();
         }
     }
 
@@ -364,25 +364,6 @@ impl Repl {
                 .error(":load FILE.toml (a points file) or :load FILE.rhai (a script)");
         }
     }
-}
-
-/// The parameters of each robosim function's first signature, for hints.
-fn signatures(engine: &rhai::Engine) -> Vec<(String, String)> {
-    let mut v: Vec<(String, String)> = engine
-        .gen_fn_signatures(false)
-        .into_iter()
-        .filter_map(|s| {
-            let (name, rest) = s.split_once('(')?;
-            let rest = match rest.find(") -> ") {
-                Some(i) => rest[..i + 1].to_string(),
-                None => rest.to_string(),
-            };
-            Some((name.trim().to_string(), rest))
-        })
-        .collect();
-    v.sort();
-    v.dedup_by(|a, b| a.0 == b.0);
-    v
 }
 
 /// Runs the REPL until `:quit`, Ctrl-D or the end of piped input; returns the exit status

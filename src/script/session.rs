@@ -512,9 +512,28 @@ impl Session {
         self.cell.borrow_mut().stop_log().map_err(|e| e.to_string())
     }
 
-    /// The engine (for callers that need its function metadata).
-    pub fn engine(&self) -> &Engine {
-        &self.engine
+    /// For hints: each robosim function and the parameters of its first signature, from
+    /// `(` on (`"axis: string, distance: number)"`).
+    pub fn function_hints(&self) -> Vec<(String, String)> {
+        let mut v: Vec<(String, String)> = self
+            .engine
+            .gen_fn_signatures(false)
+            .into_iter()
+            .filter_map(|s| {
+                let (name, rest) = s.split_once('(')?;
+                let rest = match rest.find(") -> ") {
+                    Some(i) => rest[..i + 1].to_string(),
+                    None => rest.to_string(),
+                };
+                Some((
+                    name.trim().to_string(),
+                    rest.replace("types::dynamic::Dynamic", "Dynamic"),
+                ))
+            })
+            .collect();
+        v.sort();
+        v.dedup_by(|a, b| a.0 == b.0);
+        v
     }
 }
 
