@@ -725,3 +725,71 @@ max_acceleration = 1
     assert!(!r.converged && r.reason.as_deref().unwrap_or("").contains("no convergence"));
     assert!((r.position_error - 1.0).abs() < 1e-6, "{r:?}");
 }
+
+#[test]
+fn closest_solution_alone_equals_the_pick_from_all_turns() {
+    // `solve_closest` must choose what `closest` chooses from the full list of 2π-equivalents
+    // (512 solutions per UR5 target), for references anywhere within the limits (also
+    // several turns away) and with weights.
+    use robosim::kinematics::ik::closest;
+    for name in ["ur5", "denso_vp6242", "puma560"] {
+        let model = robot(name);
+        let solver = AnalyticIk::new(&model).unwrap();
+        let (mut all, mut one) = (Vec::new(), IkSolution::default());
+        let configs = random_configs(&model, 60, 11);
+        let refs = random_configs(&model, 60, 12);
+        for (i, (q, r)) in configs.iter().zip(&refs).enumerate() {
+            let target = tcp_pose(&model, q).unwrap();
+            // Every third reference a turn up on the last joint, to pull the 2π-equivalent.
+            let mut r = r.clone();
+            if i % 3 == 0 {
+                r[5] += 2.0 * std::f64::consts::PI;
+            }
+            let weights = [1.0, 2.0, 0.5, 1.0, 0.25, 3.0];
+            for w in [None, Some(&weights[..])] {
+                solver
+                    .solve(&model, &target, Expand::AllTurns, &mut all)
+                    .unwrap();
+                let expected = closest(&all, &r, w).unwrap();
+                solver
+                    .solve_closest(&model, &target, &r, w, &mut one)
+                    .unwrap();
+                assert_eq!(one.config, expected.config, "{name} {q:?} ref {r:?}");
+                assert_eq!(one.within_limits, expected.within_limits, "{name}");
+                assert!(
+                    one.joints
+                        .iter()
+                        .zip(&expected.joints)
+                        .all(|(a, b)| (a - b).abs() < 1e-12),
+                    "{name} {q:?} ref {r:?}: {:?} vs {:?}",
+                    one.joints,
+                    expected.joints
+                );
+            }
+        }
+    }
+    // By hand: seeded at the generating configuration with joint 6 one turn down, the UR5
+    // answer is that configuration with q6 − 2π.
+    let model = robot("ur5");
+    let q = [0.4, -1.1, 1.3, -0.7, 0.9, 2.0];
+    let mut seed = q;
+    seed[5] -= 2.0 * std::f64::consts::PI;
+    let mut one = IkSolution::default();
+    AnalyticIk::new(&model)
+        .unwrap()
+        .solve_closest(
+            &model,
+            &tcp_pose(&model, &q).unwrap(),
+            &seed,
+            None,
+            &mut one,
+        )
+        .unwrap();
+    assert!(one
+        .joints
+        .iter()
+        .zip(&seed)
+        .all(|(a, b)| (a - b).abs() < 1e-9));
+    assert!(one.within_limits);
+    assert_eq!(one.config.turns, vec![0, 0, 0, 0, 0, -1]);
+}

@@ -188,6 +188,105 @@ pub fn trig_rotors(a: Real, b: Real, c: Real) -> RotorRoots {
     }
 }
 
+/// SP3 of a fixed pair of vectors, `‖R(k, θ) p1 − p2‖ = d` with only `d` changing between
+/// solves (the elbow of a 6R arm): `a cos θ + b sin θ = c0 − d²/2` where `a`, `b`, `c0`
+/// and the phase `φ = atan2(b, a)` are computed once, so a solve costs one square root and
+/// one `atan2` (δ) for both roots θ = φ ± δ. Same roots, order and tolerances as
+/// [`sp3_rotors`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sp3Fixed {
+    r: Real,
+    phase: Rotor,
+    phase_angle: Real,
+    c0: Real,
+}
+
+/// Roots of [`Sp3Fixed::solve`]: rotors with their angles (`angles[i]` is `rotors[i]`'s
+/// angle, not wrapped: in (−2π, 2π]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AngleRoots {
+    pub n: usize,
+    pub rotors: [Rotor; 2],
+    pub angles: [Real; 2],
+    /// How far the equation is from having a root (0 when it has one).
+    pub excess: Real,
+}
+
+impl Sp3Fixed {
+    /// The equation of `‖R(k, θ) p1 − p2‖ = d` for unit `k`.
+    pub fn new(k: &Vec3, p1: &Vec3, p2: &Vec3) -> Sp3Fixed {
+        let (a, b, c0) = sp3_coefficients(k, p1, p2, 0.0);
+        let r = a.hypot(b);
+        let phase = if r > 0.0 {
+            Rotor { c: a / r, s: b / r }
+        } else {
+            Rotor::IDENTITY
+        };
+        Sp3Fixed {
+            r,
+            phase,
+            phase_angle: phase.angle(),
+            c0,
+        }
+    }
+
+    /// The roots θ for the squared distance `d2 = d²`.
+    pub fn solve(&self, d2: Real) -> AngleRoots {
+        let c = self.c0 - 0.5 * d2;
+        let none = |excess| AngleRoots {
+            n: 0,
+            rotors: [Rotor::IDENTITY; 2],
+            angles: [0.0; 2],
+            excess,
+        };
+        let r = self.r;
+        if r < 1e-14 {
+            // As trig_rotors: every θ when 0 = c (θ = 0 chosen), else none.
+            return if c.abs() < 1e-12 {
+                AngleRoots {
+                    n: 1,
+                    rotors: [Rotor::IDENTITY; 2],
+                    angles: [0.0; 2],
+                    excess: 0.0,
+                }
+            } else {
+                none(c.abs())
+            };
+        }
+        let ratio = c / r;
+        if ratio.abs() > 1.0 + TANGENT_TOL {
+            return none(c.abs() - r);
+        }
+        let (cp, sp) = (self.phase.c, self.phase.s);
+        let cd = ratio.clamp(-1.0, 1.0);
+        if cd == 1.0 {
+            return AngleRoots {
+                n: 1,
+                rotors: [self.phase; 2],
+                angles: [self.phase_angle; 2],
+                excess: 0.0,
+            };
+        }
+        let sd = ((1.0 - cd) * (1.0 + cd)).sqrt();
+        let delta = sd.atan2(cd);
+        AngleRoots {
+            n: 2,
+            rotors: [
+                Rotor {
+                    c: cp * cd - sp * sd,
+                    s: sp * cd + cp * sd,
+                },
+                Rotor {
+                    c: cp * cd + sp * sd,
+                    s: sp * cd - cp * sd,
+                },
+            ],
+            angles: [self.phase_angle + delta, self.phase_angle - delta],
+            excess: 0.0,
+        }
+    }
+}
+
 /// Rotates `p` about unit axis `k` by θ (Rodrigues).
 #[inline]
 pub fn rotate(k: &Vec3, theta: Real, p: &Vec3) -> Vec3 {
@@ -368,6 +467,35 @@ mod tests {
         assert!(sols
             .iter()
             .any(|(a, b)| (a - 0.8).abs() < 1e-9 && (b - 0.6).abs() < 1e-9));
+    }
+
+    #[test]
+    fn fixed_sp3_roots_meet_the_distance() {
+        // The defining equation, checked with Rodrigues' formula, and the same roots in the
+        // same order as the general SP3.
+        let k = v(0.3, -0.2, 0.9).normalize();
+        let (p1, p2) = (v(1.0, 0.4, 0.2), v(0.5, -0.7, -0.1));
+        let fixed = Sp3Fixed::new(&k, &p1, &p2);
+        let mut two = 0;
+        for d in [0.4, 0.9, 1.3, 1.7, 2.5, 9.0] {
+            let r = fixed.solve(d * d);
+            let g = sp3_rotors(&k, &p1, &p2, d);
+            assert_eq!(r.n, g.n, "{d}");
+            two += (r.n == 2) as usize;
+            assert!((r.excess - g.excess).abs() < 1e-12, "{d}");
+            for i in 0..r.n {
+                let t = r.angles[i];
+                assert!(
+                    ((rotate(&k, t, &p1) - p2).norm() - d).abs() < 1e-12,
+                    "{d} {t}"
+                );
+                assert!((r.rotors[i].c - t.cos()).abs() < 1e-14);
+                assert!((r.rotors[i].s - t.sin()).abs() < 1e-14);
+                assert!((r.rotors[i].c - g.rotors[i].c).abs() < 1e-14);
+                assert!((r.rotors[i].s - g.rotors[i].s).abs() < 1e-14);
+            }
+        }
+        assert!(two >= 2, "only {two} distances with two roots");
     }
 
     #[test]

@@ -144,6 +144,19 @@ pub fn wrap_angle(a: Real) -> Real {
     if a > -PI && a <= PI {
         return a; // already wrapped (atan2's results): skip the remainder
     }
+    // Within a turn of the interval (sums and differences of wrapped angles): one step of
+    // 2π, exact for 2π ≤ |a| ≤ 3π (Sterbenz), without the division of the remainder.
+    if a > PI && a <= 3.0 * PI {
+        let w = a - 2.0 * PI;
+        if w > -PI && w <= PI {
+            return w;
+        }
+    } else if a <= -PI && a > -3.0 * PI {
+        let w = a + 2.0 * PI;
+        if w > -PI && w <= PI {
+            return w;
+        }
+    }
     let mut w = a.rem_euclid(2.0 * PI);
     if w > PI {
         w -= 2.0 * PI;

@@ -17,7 +17,7 @@ use super::config::{turn_of, Config, Elbow, Shoulder, Wrist};
 use super::geometry::{intersection, ZeroGeometry};
 use super::{IkError, IkSolution, Structure};
 use crate::kinematics::subproblems::{
-    rotate, rotate_by, sp1, sp1_rotor, sp2_rotors, sp3_rotors, sp4_rotors,
+    rotate, rotate_by, sp1, sp1_rotor, sp2_rotors, sp3_rotors, sp4_rotors, Rotor, Sp3Fixed,
 };
 use crate::math::{transform_point, wrap_angle, Pose, Real, Rotation, Vec3, PI};
 use crate::model::RobotModel;
@@ -142,16 +142,7 @@ impl AnalyticIk {
             elbow: None,
             wrist: None,
         }; MAX_BRANCHES];
-        let found = match self.structure {
-            Structure::Planar2R => self.planar(target, &mut branches, false),
-            Structure::Planar3R => self.planar(target, &mut branches, true),
-            Structure::SphericalWrist => self.spherical(target, &mut branches),
-            Structure::ThreeParallel => self.three_parallel(target, &mut branches),
-            Structure::General => Err(IkError::NoClosedForm {
-                robot: self.robot.clone(),
-                structure: self.structure.name(),
-            }),
-        };
+        let found = self.branches(target, &mut branches);
         let n = match found {
             Ok(n) => n,
             Err(e) => {
@@ -162,15 +153,133 @@ impl AnalyticIk {
         // The solutions overwrite those already in `out`, reusing their buffers: a caller
         // that keeps `out` between calls allocates nothing per solve.
         let mut used = 0;
-        for b in &branches[..n] {
-            let q = &b.q[..self.dof];
-            if out[..used].iter().any(|s| same_mod_2pi(&s.joints, q)) {
+        for (i, b) in branches[..n].iter().enumerate() {
+            if self.repeats_earlier(&branches[..i], b) {
                 continue; // a tangent root produced the same solution twice
             }
-            used = expand_turns(model, b, q, expand, out, used);
+            used = expand_turns(model, b, &b.q[..self.dof], expand, out, used);
         }
         out.truncate(used);
         Ok(())
+    }
+
+    /// Only the solution closest to `reference`: the same as [`super::closest`] over
+    /// [`Self::solve`] with [`Expand::AllTurns`] (weighted distance Σ wᵢ(qᵢ − refᵢ)²,
+    /// weights default to 1; solutions inside the limits first; over every 2π-equivalent),
+    /// without listing the equivalents: the distance is a sum over joints, so each joint
+    /// takes its own nearest equivalent inside the limits. Written into `out`, reusing its
+    /// buffers (no allocation once `out` has held a solution).
+    pub fn solve_closest(
+        &self,
+        model: &RobotModel,
+        target: &Pose,
+        reference: &[Real],
+        weights: Option<&[Real]>,
+        out: &mut IkSolution,
+    ) -> Result<(), IkError> {
+        let mut branches = [Branch {
+            q: [0.0; 6],
+            shoulder: None,
+            elbow: None,
+            wrist: None,
+        }; MAX_BRANCHES];
+        let n = self.branches(target, &mut branches)?;
+        let dof = self.dof;
+        // (within limits, distance, joints, branch) of the best so far.
+        let mut best: Option<(bool, Real, [Real; MAX_DOF], usize)> = None;
+        for (i, b) in branches[..n].iter().enumerate() {
+            if self.repeats_earlier(&branches[..i], b) {
+                continue;
+            }
+            let mut q = [0.0; MAX_DOF];
+            let mut within = true;
+            for (d, (j, &v)) in model.joints.iter().zip(&b.q[..dof]).enumerate() {
+                if !j.motion.is_revolute() {
+                    q[d] = v;
+                    continue;
+                }
+                // A joint without a reference value does not count (weight 0).
+                let (r, w) = match reference.get(d) {
+                    Some(&r) => (r, weights.and_then(|w| w.get(d)).copied().unwrap_or(1.0)),
+                    None => (0.0, 0.0),
+                };
+                match nearest_turn(j, v, r, w) {
+                    Some(x) => q[d] = x,
+                    None => within = false,
+                }
+            }
+            if !within {
+                // No equivalent of some joint inside its limits: the branch as it is.
+                q[..dof].copy_from_slice(&b.q[..dof]);
+            }
+            let within = within
+                && model
+                    .joints
+                    .iter()
+                    .zip(&q[..dof])
+                    .all(|(j, v)| j.limits.contains(*v));
+            let dist = super::joint_distance(&q[..dof], reference, weights);
+            let better = match &best {
+                None => true,
+                Some((bw, bd, _, _)) => (within && !bw) || (within == *bw && dist < *bd),
+            };
+            if better {
+                best = Some((within, dist, q, i));
+            }
+        }
+        // `branches` found at least one solution, so `best` is set.
+        let Some((within, _, q, i)) = best else {
+            return Err(IkError::NoClosedForm {
+                robot: self.robot.clone(),
+                structure: self.structure.name(),
+            });
+        };
+        let b = &branches[i];
+        out.joints.clear();
+        out.joints.extend_from_slice(&q[..dof]);
+        out.within_limits = within;
+        out.config.shoulder = b.shoulder;
+        out.config.elbow = b.elbow;
+        out.config.wrist = b.wrist;
+        out.config.turns.clear();
+        out.config
+            .turns
+            .extend(q[..dof].iter().map(|v| turn_of(*v)));
+        Ok(())
+    }
+
+    /// Whether `b` equals one of `earlier` modulo 2π (a tangent root found twice). Branch
+    /// joint values are wrapped, so their differences lie in (−2π, 2π).
+    fn repeats_earlier(&self, earlier: &[Branch], b: &Branch) -> bool {
+        earlier
+            .iter()
+            .any(|e| same_mod_2pi(&e.q[..self.dof], &b.q[..self.dof]))
+    }
+
+    /// The configuration branches for `target` (before 2π expansion) into `out`; their count.
+    fn branches(&self, target: &Pose, out: &mut [Branch; MAX_BRANCHES]) -> Result<usize, IkError> {
+        match self.structure {
+            Structure::Planar2R => self.planar(target, out, false),
+            Structure::Planar3R => self.planar(target, out, true),
+            Structure::SphericalWrist => match &self.pre.fast {
+                Some(f) => match self.spherical_fast(f, target, out)? {
+                    Some(n) => Ok(n),
+                    None => self.spherical(target, out),
+                },
+                None => self.spherical(target, out),
+            },
+            Structure::ThreeParallel => match &self.pre.fast {
+                Some(f) => match self.three_parallel_fast(f, target, out)? {
+                    Some(n) => Ok(n),
+                    None => self.three_parallel(target, out),
+                },
+                None => self.three_parallel(target, out),
+            },
+            Structure::General => Err(IkError::NoClosedForm {
+                robot: self.robot.clone(),
+                structure: self.structure.name(),
+            }),
+        }
     }
 
     fn elbow_label(
@@ -458,6 +567,139 @@ impl AnalyticIk {
         Ok(n)
     }
 
+    /// The spherical-wrist solver specialised by [`Fast6R`] (orthogonal wrist axes): q1, q3
+    /// and q2 as in [`Self::spherical`], with the elbow's SP3 constants precomputed, then
+    /// both wrist solutions at once from [`OrthoWrist::solve`]. `Ok(None)` when a branch is
+    /// near the wrist singularity: the caller then runs the general solver.
+    fn spherical_fast(
+        &self,
+        f: &Fast6R,
+        target: &Pose,
+        out: &mut [Branch; MAX_BRANCHES],
+    ) -> Result<Option<usize>, IkError> {
+        let (h, p) = (&self.g.h, &self.g.p);
+        let pre = &self.pre;
+        let wt = transform_point(target, &pre.wrist_in_tcp);
+        let [g6, g5, gu] = f.wrist.targets(&target.rotation);
+        // q1: h2 · R(h1, −q1)(Wt − P1) = h2 · (W0 − P1)
+        let r1 = sp4_rotors(&h[1], &h[0], &(wt - p[0]), pre.wrist_along_h2);
+        if r1.n == 0 {
+            return Err(self.shoulder_error(&wt, &self.wrist_point));
+        }
+        let mut n = 0;
+        let mut elbow_excess: Real = Real::INFINITY;
+        for &t1 in &r1.rotors[..r1.n] {
+            let q1 = -t1.angle();
+            let x = p[0] + rotate_by(&h[0], t1, &(wt - p[0]));
+            let x_rel = x - p[1];
+            // q3: ‖R(h3, q3)(W0 − P3) + (P3 − P2)‖ = ‖X − P2‖
+            let r3 = f.elbow.solve(x_rel.norm_squared());
+            if r3.n == 0 {
+                elbow_excess = elbow_excess.min(r3.excess);
+                continue;
+            }
+            let shoulder = self.shoulder_label(&x);
+            let v1 = rotate_by(&h[0], t1, &g6); // R(h1, −q1) R06 h6
+            for (&t3, &q3) in r3.rotors[..r3.n].iter().zip(&r3.angles) {
+                let y = p[2] + rotate_by(&h[2], t3, &pre.w0_from_p3);
+                let t2 = sp1_rotor(&h[1], &(y - p[1]), &x_rel);
+                let q2 = t2.angle();
+                let elbow_pt = rotate_by(&h[1], t2, &pre.p3_from_p2);
+                let elbow = self.elbow_label(&h[1], &x_rel, &elbow_pt);
+                // Rw = R03ᵀ R06: Rw h6 = R(h3, −q3) R(h2, −q2) R(h1, −q1) R06 h6, and
+                // R03 h4 = R(h1, q1) R(h2, q2) R(h3, q3) h4.
+                let v = rotate_by(&h[2], t3.inv(), &rotate_by(&h[1], t2.inv(), &v1));
+                let w = rotate_by(
+                    &h[0],
+                    t1.inv(),
+                    &rotate_by(&h[1], t2, &rotate_by(&h[2], t3, &f.wrist.e1)),
+                );
+                let Some(pair) = f.wrist.solve(&v, &w, &g5, &gu) else {
+                    return Ok(None);
+                };
+                // The general solver's order: flip first, then no flip.
+                for s in [&pair[1], &pair[0]] {
+                    if n < MAX_BRANCHES {
+                        out[n] = Branch {
+                            q: [q1, q2, q3, s.first_angle, s.q5, s.q6].map(wrap_angle),
+                            shoulder: Some(shoulder),
+                            elbow: Some(elbow),
+                            wrist: Some(s.wrist),
+                        };
+                        n += 1;
+                    }
+                }
+            }
+        }
+        if n == 0 {
+            return Err(self.elbow_error(elbow_excess));
+        }
+        Ok(Some(n))
+    }
+
+    /// The three-parallel solver specialised by [`Fast6R`]: after q1, the wrist
+    /// `R(a, θ) R(h5, q5) R(h6, q6) = R(h1, −q1) R06` (θ = q2 + q3 + q4) gives both
+    /// (θ, q5, q6) at once; then the planar 2R of axes 2–4 with the SP3 constants
+    /// precomputed. `Ok(None)` near the wrist singularity (the general solver then runs).
+    fn three_parallel_fast(
+        &self,
+        f: &Fast6R,
+        target: &Pose,
+        out: &mut [Branch; MAX_BRANCHES],
+    ) -> Result<Option<usize>, IkError> {
+        let (h, p) = (&self.g.h, &self.g.p);
+        let pre = &self.pre;
+        let a = h[1];
+        let pt = transform_point(target, &pre.wrist_in_tcp);
+        let [g6, g5, gu] = f.wrist.targets(&target.rotation);
+        let r1 = sp4_rotors(&a, &h[0], &(pt - p[0]), pre.wrist_along_h2);
+        if r1.n == 0 {
+            return Err(self.shoulder_error(&pt, &self.wrist_point));
+        }
+        let mut n = 0;
+        let mut elbow_excess: Real = Real::INFINITY;
+        for &t1 in &r1.rotors[..r1.n] {
+            let q1 = -t1.angle();
+            let x = p[0] + rotate_by(&h[0], t1, &(pt - p[0]));
+            let shoulder = self.shoulder_label(&x);
+            let v = rotate_by(&h[0], t1, &g6); // R(h1, −q1) R06 h6
+            let w = rotate_by(&h[0], t1.inv(), &a); // R(h1, q1) a
+            let Some(pair) = f.wrist.solve(&v, &w, &g5, &gu) else {
+                return Ok(None);
+            };
+            // The general solver's order: the q5 root φ + δ (no flip) first.
+            for s in &pair {
+                let theta = s.first_angle;
+                // Planar 2R of axes 2, 3, 4: Z = R(a, q2)[(P3 − P2) + R(a, q3)(P4 − P3)].
+                let z = x - p[1] - rotate_by(&a, s.first, &pre.w0_from_p4);
+                let r3 = f.elbow.solve(z.norm_squared());
+                if r3.n == 0 {
+                    elbow_excess = elbow_excess.min(r3.excess);
+                    continue;
+                }
+                for (&t3, &q3) in r3.rotors[..r3.n].iter().zip(&r3.angles) {
+                    let arm = pre.p3_from_p2 + rotate_by(&a, t3, &pre.p4_from_p3);
+                    let t2 = sp1_rotor(&a, &arm, &z);
+                    let q2 = t2.angle();
+                    let elbow_pt = rotate_by(&a, t2, &pre.p3_from_p2);
+                    if n < MAX_BRANCHES {
+                        out[n] = Branch {
+                            q: [q1, q2, q3, theta - q2 - q3, s.q5, s.q6].map(wrap_angle),
+                            shoulder: Some(shoulder),
+                            elbow: Some(self.elbow_label(&a, &z, &elbow_pt)),
+                            wrist: Some(s.wrist),
+                        };
+                        n += 1;
+                    }
+                }
+            }
+        }
+        if n == 0 {
+            return Err(self.elbow_error(elbow_excess));
+        }
+        Ok(Some(n))
+    }
+
     fn shoulder_error(&self, wt: &Vec3, w0: &Vec3) -> IkError {
         let (h, p) = (&self.g.h, &self.g.p);
         let dist = super::geometry::distance_to_axis(wt, &p[0], &h[0]);
@@ -513,6 +755,8 @@ struct Precomputed {
     p4_from_p3: Vec3,
     w0_from_p3: Vec3,
     w0_from_p4: Vec3,
+    /// The specialised 6R path, when the geometry allows it.
+    fast: Option<Fast6R>,
 }
 
 impl Precomputed {
@@ -531,7 +775,134 @@ impl Precomputed {
             p4_from_p3: point(3) - point(2),
             w0_from_p3: w0 - point(2),
             w0_from_p4: w0 - point(3),
+            fast: Fast6R::of(g, w0),
         }
+    }
+}
+
+/// Constants of the specialised 6R solvers: the elbow's SP3 (distance from axis 2 to the
+/// wrist point, only `d` changes per target) and an orthogonal wrist.
+#[derive(Debug, Clone)]
+struct Fast6R {
+    elbow: Sp3Fixed,
+    wrist: OrthoWrist,
+}
+
+impl Fast6R {
+    /// `None` unless the robot is a 6R spherical-wrist or three-parallel arm whose wrist is
+    /// orthogonal (h4 ⟂ h5 ⟂ h6, resp. a ⟂ h5 ⟂ h6); three-parallel arms also need axes 2,
+    /// 3 and 4 pointing the same way (θ = q2 + q3 + q4).
+    fn of(g: &ZeroGeometry, w0: &Vec3) -> Option<Fast6R> {
+        let (h, p) = (&g.h, &g.p);
+        match Structure::detect(g) {
+            Structure::SphericalWrist => Some(Fast6R {
+                elbow: Sp3Fixed::new(&h[2], &(w0 - p[2]), &(p[1] - p[2])),
+                wrist: OrthoWrist::of(&h[3], &h[4], &h[5], &g.m)?,
+            }),
+            Structure::ThreeParallel => {
+                let same_way = (h[1] - h[2]).norm() < 1e-12 && (h[1] - h[3]).norm() < 1e-12;
+                same_way.then_some(())?;
+                Some(Fast6R {
+                    elbow: Sp3Fixed::new(&h[1], &(p[3] - p[2]), &(p[1] - p[2])),
+                    wrist: OrthoWrist::of(&h[1], &h[4], &h[5], &g.m)?,
+                })
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Below this sine of the wrist bend (axis 6 against axis 4) the wrist's outer angles are
+/// ill-conditioned for the Euler formulas: the general SP2 solver takes over.
+const WRIST_FAST_MIN_SIN: Real = 1e-4;
+
+/// A wrist `R(e1, α) R(e2, q5) R(h6, γ)` with e1 ⟂ e2 and h6 ⟂ e2 at q = 0, so that
+/// h6 = R(e2, β) e1. In the frame E = (e1, e2, e3 = e1 × e2) it is an x-y-x Euler sequence:
+/// `Eᵀ Rw E Ry(β) = Rx(α) Ry(q5 + β) Rx(γ)`, whose second solution is (α + π, −(q5 + β), γ + π):
+/// both come from one matrix, with three `atan2`s.
+#[derive(Debug, Clone)]
+struct OrthoWrist {
+    e1: Vec3,
+    e2: Vec3,
+    e3: Vec3,
+    /// h6 = R(e2, β) e1.
+    beta: Real,
+    /// `R(M)ᵀ h6`, `R(M)ᵀ e2`, `R(M)ᵀ (h6 × e2)`: the columns f1, f2, f3 of E Ry(β) carried
+    /// back through the TCP's zero rotation, so that R06 fⱼ = R(target) · these.
+    m_f: [Vec3; 3],
+}
+
+/// One solution of [`OrthoWrist::solve`]: the first wrist angle (q4, or θ for the UR
+/// family) as a rotor and an angle (not wrapped), q5 and q6 (not wrapped) and the label.
+#[derive(Debug, Clone, Copy)]
+struct WristSolution {
+    first: Rotor,
+    first_angle: Real,
+    q5: Real,
+    q6: Real,
+    wrist: Wrist,
+}
+
+impl OrthoWrist {
+    fn of(e1: &Vec3, e2: &Vec3, h6: &Vec3, m: &Pose) -> Option<OrthoWrist> {
+        if e1.dot(e2).abs() > 1e-12 || e2.dot(h6).abs() > 1e-12 {
+            return None;
+        }
+        let e3 = e1.cross(e2);
+        let m_inv = m.rotation.inverse();
+        Some(OrthoWrist {
+            e1: *e1,
+            e2: *e2,
+            e3,
+            beta: sp1(e2, e1, h6),
+            m_f: [m_inv * h6, m_inv * e2, m_inv * h6.cross(e2)],
+        })
+    }
+
+    /// `R06 fⱼ` for the target's rotation.
+    fn targets(&self, r: &Rotation) -> [Vec3; 3] {
+        self.m_f.map(|f| r * f)
+    }
+
+    /// Both solutions, [no flip, flip], from `v = Rw h6` (Rw = R_armᵀ R06), `w = R_arm e1`
+    /// and `g = R06 f2`, `gu = R06 f3`: with M = Eᵀ Rw E Ry(β), M₁₁ = e1·v, M₂₁ = e2·v,
+    /// M₃₁ = e3·v, M₁₂ = w·g, M₁₃ = w·gu, and Rx(α) Ry(b) Rx(γ) has M₁₁ = cos b,
+    /// (M₂₁, M₃₁) = sin b (sin α, −cos α), (M₁₂, M₁₃) = sin b (sin γ, cos γ).
+    /// `None` when sin b < [`WRIST_FAST_MIN_SIN`].
+    fn solve(&self, v: &Vec3, w: &Vec3, g: &Vec3, gu: &Vec3) -> Option<[WristSolution; 2]> {
+        let (m11, m21, m31) = (self.e1.dot(v), self.e2.dot(v), self.e3.dot(v));
+        let (m12, m13) = (w.dot(g), w.dot(gu));
+        let sb = (m21 * m21 + m31 * m31).sqrt();
+        if sb < WRIST_FAST_MIN_SIN {
+            return None;
+        }
+        let first = Rotor {
+            c: -m31 / sb,
+            s: m21 / sb,
+        };
+        let alpha = m21.atan2(-m31);
+        let b = sb.atan2(m11);
+        let gamma = m12.atan2(m13);
+        // Label: h5 · (h4 × R(h5, q5) h6) = sin b, positive for the first solution.
+        Some([
+            WristSolution {
+                first,
+                first_angle: alpha,
+                q5: b - self.beta,
+                q6: gamma,
+                wrist: Wrist::NoFlip,
+            },
+            WristSolution {
+                first: Rotor {
+                    c: -first.c,
+                    s: -first.s,
+                },
+                first_angle: alpha + PI,
+                q5: -b - self.beta,
+                q6: gamma + PI,
+                wrist: Wrist::Flip,
+            },
+        ])
     }
 }
 
@@ -545,8 +916,12 @@ fn perpendicular(k: &Vec3) -> Vec3 {
     k.cross(&other).normalize()
 }
 
+/// Whether two joint vectors are equal modulo 2π (to 1e-9 rad).
 fn same_mod_2pi(a: &[Real], b: &[Real]) -> bool {
-    a.iter().zip(b).all(|(x, y)| wrap_angle(x - y).abs() < 1e-9)
+    a.iter().zip(b).all(|(x, y)| {
+        let d = (x - y).abs();
+        d < 1e-9 || (d > PI && wrap_angle(x - y).abs() < 1e-9)
+    })
 }
 
 /// The turns k for which `v + 2πk` lies inside the joint's limits (at most 17 of them);
@@ -555,6 +930,40 @@ fn turn_range(j: &crate::model::Joint, v: Real) -> (i64, i64) {
     let lo = ((j.limits.min - v) / (2.0 * PI)).ceil() as i64;
     let hi = ((j.limits.max - v) / (2.0 * PI)).floor() as i64;
     (lo, hi.min(lo + 16))
+}
+
+/// The 2π-equivalent of `v` inside the joint's limits that minimises `w (x − r)²` (the
+/// lowest one on a tie, as the first of [`Expand::AllTurns`]' list); `None` when no
+/// equivalent lies inside the limits.
+fn nearest_turn(j: &crate::model::Joint, v: Real, r: Real, w: Real) -> Option<Real> {
+    let (lo, hi) = turn_range(j, v);
+    if lo > hi {
+        return None;
+    }
+    let at = |k: i64| v + 2.0 * PI * k as Real;
+    if w <= 0.0 {
+        // Weight 0: every equivalent ties, the lowest wins; negative: the farthest wins.
+        if w == 0.0 {
+            return Some(at(lo));
+        }
+        let (a, b) = (at(lo), at(hi));
+        return Some(if w * (b - r) * (b - r) < w * (a - r) * (a - r) {
+            b
+        } else {
+            a
+        });
+    }
+    // The cost is convex in k: the nearest k, clamped, with its neighbours for exact ties.
+    let k0 = (((r - v) / (2.0 * PI)).round() as i64).clamp(lo, hi);
+    let mut best = (Real::INFINITY, 0.0);
+    for k in (k0 - 1).max(lo)..=(k0 + 1).min(hi) {
+        let x = at(k);
+        let c = w * (x - r) * (x - r);
+        if c < best.0 {
+            best = (c, x);
+        }
+    }
+    Some(best.1)
 }
 
 /// [`Expand::OnePerBranch`]'s value of one joint: `v` (wrapped) if it is inside the limits
@@ -725,6 +1134,120 @@ pub fn wrist_point(g: &ZeroGeometry, structure: Structure) -> Vec3 {
 mod tests {
     use super::*;
     use crate::model::{Joint, Motion, Range};
+
+    fn shipped(name: &str) -> RobotModel {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("robots")
+            .join(format!("{name}.toml"));
+        crate::model::load_robot(&path).unwrap()
+    }
+
+    #[test]
+    fn orthogonal_wrist_gives_both_euler_solutions() {
+        // An orthonormal frame tilted away from the base axes, h6 = R(e2, β) e1 with β = 0.7,
+        // and a zero TCP rotation; rotations built by nalgebra's axis-angle (not Rodrigues).
+        use nalgebra::Unit;
+        let e1 = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let e2 = e1.cross(&Vec3::new(1.0, 0.2, -0.1)).normalize();
+        let beta = 0.7;
+        let rot = |k: &Vec3, t: Real| Rotation::from_axis_angle(&Unit::new_normalize(*k), t);
+        let h6 = rot(&e2, beta) * e1;
+        let m = Pose::from_parts(
+            nalgebra::Translation3::new(0.1, 0.2, 0.3),
+            rot(&Vec3::new(1.0, 1.0, 0.0), 0.4),
+        );
+        let wrist = OrthoWrist::of(&e1, &e2, &h6, &m).unwrap();
+        assert!((wrist.beta - beta).abs() < 1e-14);
+        for (q4, q5, q6) in [(0.3, 0.5, -2.0), (-2.9, -1.2, 3.0), (1.0, 2.8, 0.2)] {
+            let rw = rot(&e1, q4) * rot(&e2, q5) * rot(&h6, q6);
+            let r06 = rw; // arm rotation = identity
+            let [g6, g5, gu] = wrist.targets(&(r06 * m.rotation));
+            let pair = wrist.solve(&(r06 * h6), &e1, &g5, &gu).unwrap();
+            assert!((g6 - r06 * h6).norm() < 1e-14);
+            for s in &pair {
+                let back = rot(&e1, s.first_angle) * rot(&e2, s.q5) * rot(&h6, s.q6);
+                assert!((back.matrix() - rw.matrix()).abs().max() < 1e-12, "{s:?}");
+                assert!((s.first.c - s.first_angle.cos()).abs() < 1e-14);
+                assert!((s.first.s - s.first_angle.sin()).abs() < 1e-14);
+                // Label: sign of h5 · (h4 × R(h5, q5) h6), as the general solver computes it.
+                let bend = e2.dot(&e1.cross(&(rot(&e2, s.q5) * h6)));
+                assert_eq!(s.wrist == Wrist::NoFlip, bend > 0.0, "{s:?}");
+            }
+            // The input is one of the two (which one: the sign of sin(q5 + β)).
+            let mine = &pair[if (q5 + beta).sin() > 0.0 { 0 } else { 1 }];
+            for (a, b) in [(mine.first_angle, q4), (mine.q5, q5), (mine.q6, q6)] {
+                assert!(
+                    wrap_angle(a - b).abs() < 1e-12,
+                    "{mine:?} vs {q4} {q5} {q6}"
+                );
+            }
+        }
+        // Axis 6 along axis 4 (q5 = −β): singular, left to the general solver.
+        let rw = rot(&e1, 0.3) * rot(&e2, -beta) * rot(&h6, 0.2);
+        let [_, g5, gu] = wrist.targets(&(rw * m.rotation));
+        assert!(wrist.solve(&(rw * h6), &e1, &g5, &gu).is_none());
+        // Not orthogonal: no specialised wrist.
+        let tilted = (e2 + e1 * 0.1).normalize();
+        assert!(OrthoWrist::of(&e1, &tilted, &h6, &m).is_none());
+    }
+
+    #[test]
+    fn specialised_and_general_6r_solvers_agree() {
+        // Two implementations: the specialised one (fixed SP3, Euler wrist) against the
+        // general one (SP3 and SP2 per target), branch by branch: count, order, labels,
+        // joints modulo 2π.
+        for name in ["ur5", "denso_vp6242", "puma560"] {
+            let model = shipped(name);
+            let solver = AnalyticIk::new(&model).unwrap();
+            let fast = solver.pre.fast.as_ref().expect("specialised path");
+            let mut seed = 0x5eed_u64;
+            let mut next = move || {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (seed >> 11) as Real / (1u64 << 53) as Real
+            };
+            let blank = Branch {
+                q: [0.0; 6],
+                shoulder: None,
+                elbow: None,
+                wrist: None,
+            };
+            for _ in 0..200 {
+                let q: Vec<Real> = model
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        let (lo, hi) = (j.limits.min.max(-PI), j.limits.max.min(PI));
+                        lo + next() * (hi - lo)
+                    })
+                    .collect();
+                let target = crate::kinematics::tcp_pose(&model, &q).unwrap();
+                let (mut a, mut b) = ([blank; MAX_BRANCHES], [blank; MAX_BRANCHES]);
+                let (na, nb) = if solver.structure == Structure::ThreeParallel {
+                    (
+                        solver.three_parallel_fast(fast, &target, &mut a).unwrap(),
+                        solver.three_parallel(&target, &mut b).unwrap(),
+                    )
+                } else {
+                    (
+                        solver.spherical_fast(fast, &target, &mut a).unwrap(),
+                        solver.spherical(&target, &mut b).unwrap(),
+                    )
+                };
+                let na = na.expect("random targets are not singular");
+                assert_eq!(na, nb, "{name} {q:?}");
+                for (x, y) in a[..na].iter().zip(&b[..nb]) {
+                    assert!(same_mod_2pi(&x.q, &y.q), "{name} {q:?}: {x:?} vs {y:?}");
+                    assert_eq!(
+                        (x.shoulder, x.elbow, x.wrist),
+                        (y.shoulder, y.elbow, y.wrist),
+                        "{name} {q:?}"
+                    );
+                }
+            }
+        }
+    }
 
     /// The rule written out with candidate lists, as `expand_turns` did before.
     fn by_candidates(j: &Joint, v: Real) -> Real {

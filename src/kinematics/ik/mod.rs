@@ -28,7 +28,7 @@ pub use numeric::{ik_numeric, NumericIk, NumericIkData, NumericIkOptions};
 use crate::math::Real;
 
 /// One IK solution.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct IkSolution {
     /// Joint values (rad / m).
     pub joints: Vec<Real>,
