@@ -4,7 +4,8 @@
 //!   the Panda, against a plain hand-written nalgebra product of the same UR5 chain (the
 //!   yardstick: robosim should cost at most about 1.15× it). These cycle through 64 in-limit
 //!   configurations (fixed-seed LCG).
-//! * IK: closed form (UR5, Denso), numeric from a fixed seed (UR5 `home`, Panda `ready`) and
+//! * IK: closed form (UR5, Denso: every solution, and only the one nearest the robot's
+//!   default configuration over all 2π-equivalents), numeric from a fixed seed (UR5 `home`, Panda `ready`) and
 //!   the peer, the `k` crate's `JacobianIkSolver`, on the same chains and the same targets:
 //!   FK of 1000 random in-limit configurations (fixed seed). Outside the timed loops the setup
 //!   prints to stderr each numeric solver's success rate (position error < 0.1 mm,
@@ -17,7 +18,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use k::prelude::*;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use robosim::kinematics::ik::{ik_numeric, AnalyticIk, Expand, NumericIkData, NumericIkOptions};
+use robosim::kinematics::ik::{
+    ik_numeric, AnalyticIk, Expand, IkSolution, NumericIkData, NumericIkOptions,
+};
 use robosim::kinematics::{
     forward_kinematics, jacobian, tcp_pose, FkData, JacobianData, JacobianFrame,
 };
@@ -356,6 +359,34 @@ fn bench_ik(c: &mut Criterion) {
                     black_box(model),
                     black_box(&ts[i]),
                     Expand::OnePerBranch,
+                    &mut out,
+                );
+                black_box(&out);
+                r
+            })
+        });
+    }
+    group.finish();
+
+    // Only the solution nearest a seed (the robot's default configuration), over every
+    // 2π-equivalent inside the limits: what a controller or `ik_closest` needs.
+    let mut group = c.benchmark_group("ik_closest");
+    for (name, model, ts) in [
+        ("ur5", &ur5, &ur5_targets),
+        ("denso", &denso, &denso_targets),
+    ] {
+        let solver = AnalyticIk::new(model).expect("closed form");
+        let seed = model.default_configuration();
+        let mut out = IkSolution::default();
+        let mut i = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                i = (i + 1) % N_TARGETS;
+                let r = solver.solve_closest(
+                    black_box(model),
+                    black_box(&ts[i]),
+                    black_box(&seed),
+                    None,
                     &mut out,
                 );
                 black_box(&out);

@@ -47,6 +47,27 @@ struct Branch {
     wrist: Option<Wrist>,
 }
 
+/// What a branch solver found: `n` branches, and whether two of them may be equal modulo
+/// 2π (a double root: the general solvers always say so; the specialised ones only when
+/// two roots of a subproblem lie within [`DOUBLE_ROOT_CHORD`] of each other, since
+/// otherwise every pair of branches differs in the joint of the root that tells them apart
+/// by at least that much).
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    n: usize,
+    may_repeat: bool,
+}
+
+/// Two roots closer than this chord (≈ rad) may give equal solutions (the duplicate test
+/// itself uses 1e-9 rad).
+const DOUBLE_ROOT_CHORD: Real = 1e-8;
+
+/// Whether two rotors are within [`DOUBLE_ROOT_CHORD`] of each other.
+fn near(a: Rotor, b: Rotor) -> bool {
+    let (dc, ds) = (a.c - b.c, a.s - b.s);
+    dc * dc + ds * ds < DOUBLE_ROOT_CHORD * DOUBLE_ROOT_CHORD
+}
+
 /// A robot's closed-form solver with its geometry, built once per robot.
 #[derive(Debug, Clone)]
 pub struct AnalyticIk {
@@ -142,9 +163,8 @@ impl AnalyticIk {
             elbow: None,
             wrist: None,
         }; MAX_BRANCHES];
-        let found = self.branches(target, &mut branches);
-        let n = match found {
-            Ok(n) => n,
+        let found = match self.branches(target, &mut branches) {
+            Ok(found) => found,
             Err(e) => {
                 out.clear();
                 return Err(e);
@@ -153,8 +173,8 @@ impl AnalyticIk {
         // The solutions overwrite those already in `out`, reusing their buffers: a caller
         // that keeps `out` between calls allocates nothing per solve.
         let mut used = 0;
-        for (i, b) in branches[..n].iter().enumerate() {
-            if self.repeats_earlier(&branches[..i], b) {
+        for (i, b) in branches[..found.n].iter().enumerate() {
+            if found.may_repeat && self.repeats_earlier(&branches[..i], b) {
                 continue; // a tangent root produced the same solution twice
             }
             used = expand_turns(model, b, &b.q[..self.dof], expand, out, used);
@@ -183,12 +203,12 @@ impl AnalyticIk {
             elbow: None,
             wrist: None,
         }; MAX_BRANCHES];
-        let n = self.branches(target, &mut branches)?;
+        let found = self.branches(target, &mut branches)?;
         let dof = self.dof;
         // (within limits, distance, joints, branch) of the best so far.
         let mut best: Option<(bool, Real, [Real; MAX_DOF], usize)> = None;
-        for (i, b) in branches[..n].iter().enumerate() {
-            if self.repeats_earlier(&branches[..i], b) {
+        for (i, b) in branches[..found.n].iter().enumerate() {
+            if found.may_repeat && self.repeats_earlier(&branches[..i], b) {
                 continue;
             }
             let mut q = [0.0; MAX_DOF];
@@ -256,24 +276,28 @@ impl AnalyticIk {
             .any(|e| same_mod_2pi(&e.q[..self.dof], &b.q[..self.dof]))
     }
 
-    /// The configuration branches for `target` (before 2π expansion) into `out`; their count.
-    fn branches(&self, target: &Pose, out: &mut [Branch; MAX_BRANCHES]) -> Result<usize, IkError> {
+    /// The configuration branches for `target` (before 2π expansion) into `out`.
+    fn branches(&self, target: &Pose, out: &mut [Branch; MAX_BRANCHES]) -> Result<Found, IkError> {
+        let general = |n| Found {
+            n,
+            may_repeat: true,
+        };
         match self.structure {
-            Structure::Planar2R => self.planar(target, out, false),
-            Structure::Planar3R => self.planar(target, out, true),
+            Structure::Planar2R => self.planar(target, out, false).map(general),
+            Structure::Planar3R => self.planar(target, out, true).map(general),
             Structure::SphericalWrist => match &self.pre.fast {
                 Some(f) => match self.spherical_fast(f, target, out)? {
-                    Some(n) => Ok(n),
-                    None => self.spherical(target, out),
+                    Some(found) => Ok(found),
+                    None => self.spherical(target, out).map(general),
                 },
-                None => self.spherical(target, out),
+                None => self.spherical(target, out).map(general),
             },
             Structure::ThreeParallel => match &self.pre.fast {
                 Some(f) => match self.three_parallel_fast(f, target, out)? {
-                    Some(n) => Ok(n),
-                    None => self.three_parallel(target, out),
+                    Some(found) => Ok(found),
+                    None => self.three_parallel(target, out).map(general),
                 },
-                None => self.three_parallel(target, out),
+                None => self.three_parallel(target, out).map(general),
             },
             Structure::General => Err(IkError::NoClosedForm {
                 robot: self.robot.clone(),
@@ -576,7 +600,7 @@ impl AnalyticIk {
         f: &Fast6R,
         target: &Pose,
         out: &mut [Branch; MAX_BRANCHES],
-    ) -> Result<Option<usize>, IkError> {
+    ) -> Result<Option<Found>, IkError> {
         let (h, p) = (&self.g.h, &self.g.p);
         let pre = &self.pre;
         let wt = transform_point(target, &pre.wrist_in_tcp);
@@ -586,6 +610,7 @@ impl AnalyticIk {
         if r1.n == 0 {
             return Err(self.shoulder_error(&wt, &self.wrist_point));
         }
+        let mut may_repeat = r1.n == 2 && near(r1.rotors[0], r1.rotors[1]);
         let mut n = 0;
         let mut elbow_excess: Real = Real::INFINITY;
         for &t1 in &r1.rotors[..r1.n] {
@@ -598,6 +623,7 @@ impl AnalyticIk {
                 elbow_excess = elbow_excess.min(r3.excess);
                 continue;
             }
+            may_repeat |= r3.n == 2 && near(r3.rotors[0], r3.rotors[1]);
             let shoulder = self.shoulder_label(&x);
             let v1 = rotate_by(&h[0], t1, &g6); // R(h1, −q1) R06 h6
             for (&t3, &q3) in r3.rotors[..r3.n].iter().zip(&r3.angles) {
@@ -634,7 +660,7 @@ impl AnalyticIk {
         if n == 0 {
             return Err(self.elbow_error(elbow_excess));
         }
-        Ok(Some(n))
+        Ok(Some(Found { n, may_repeat }))
     }
 
     /// The three-parallel solver specialised by [`Fast6R`]: after q1, the wrist
@@ -646,7 +672,7 @@ impl AnalyticIk {
         f: &Fast6R,
         target: &Pose,
         out: &mut [Branch; MAX_BRANCHES],
-    ) -> Result<Option<usize>, IkError> {
+    ) -> Result<Option<Found>, IkError> {
         let (h, p) = (&self.g.h, &self.g.p);
         let pre = &self.pre;
         let a = h[1];
@@ -656,6 +682,7 @@ impl AnalyticIk {
         if r1.n == 0 {
             return Err(self.shoulder_error(&pt, &self.wrist_point));
         }
+        let mut may_repeat = r1.n == 2 && near(r1.rotors[0], r1.rotors[1]);
         let mut n = 0;
         let mut elbow_excess: Real = Real::INFINITY;
         for &t1 in &r1.rotors[..r1.n] {
@@ -677,6 +704,7 @@ impl AnalyticIk {
                     elbow_excess = elbow_excess.min(r3.excess);
                     continue;
                 }
+                may_repeat |= r3.n == 2 && near(r3.rotors[0], r3.rotors[1]);
                 for (&t3, &q3) in r3.rotors[..r3.n].iter().zip(&r3.angles) {
                     let arm = pre.p3_from_p2 + rotate_by(&a, t3, &pre.p4_from_p3);
                     let t2 = sp1_rotor(&a, &arm, &z);
@@ -697,7 +725,7 @@ impl AnalyticIk {
         if n == 0 {
             return Err(self.elbow_error(elbow_excess));
         }
-        Ok(Some(n))
+        Ok(Some(Found { n, may_repeat }))
     }
 
     fn shoulder_error(&self, wt: &Vec3, w0: &Vec3) -> IkError {
@@ -927,20 +955,63 @@ fn same_mod_2pi(a: &[Real], b: &[Real]) -> bool {
 /// The turns k for which `v + 2πk` lies inside the joint's limits (at most 17 of them);
 /// empty (lo > hi) when there is none.
 fn turn_range(j: &crate::model::Joint, v: Real) -> (i64, i64) {
-    let lo = ((j.limits.min - v) / (2.0 * PI)).ceil() as i64;
-    let hi = ((j.limits.max - v) / (2.0 * PI)).floor() as i64;
-    (lo, hi.min(lo + 16))
+    let lo = ceil_int((j.limits.min - v) / (2.0 * PI));
+    let hi = floor_int((j.limits.max - v) / (2.0 * PI));
+    (lo, hi.min(lo.saturating_add(16)))
+}
+
+/// `x.floor() as i64` by truncation (the baseline x86-64 target has no rounding
+/// instruction, so `floor` is a library call); saturating as `as` is.
+fn floor_int(x: Real) -> i64 {
+    let t = x as i64;
+    if (t as Real) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `x.ceil() as i64` (see [`floor_int`]).
+fn ceil_int(x: Real) -> i64 {
+    let t = x as i64;
+    if (t as Real) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
 }
 
 /// The 2π-equivalent of `v` inside the joint's limits that minimises `w (x − r)²` (the
 /// lowest one on a tie, as the first of [`Expand::AllTurns`]' list); `None` when no
 /// equivalent lies inside the limits.
 fn nearest_turn(j: &crate::model::Joint, v: Real, r: Real, w: Real) -> Option<Real> {
+    let at = |k: i64| v + 2.0 * PI * k as Real;
+    if w > 0.0 && j.limits.max - j.limits.min < 32.0 * PI {
+        // Common case without the turn range's divisions: the nearest equivalent of r is
+        // inside the limits; an exact tie with its neighbour goes to the lower one.
+        let t = (r - v) * (0.5 / PI);
+        let k0 = if t >= 0.0 {
+            (t + 0.5) as i64
+        } else {
+            -((0.5 - t) as i64)
+        };
+        let x = at(k0);
+        if j.limits.contains(x) {
+            let (below, above) = (at(k0 - 1), at(k0 + 1));
+            let cost = |y: Real| (y - r) * (y - r);
+            if j.limits.contains(below) && cost(below) <= cost(x) {
+                return Some(below);
+            }
+            if j.limits.contains(above) && cost(above) < cost(x) {
+                return Some(above);
+            }
+            return Some(x);
+        }
+    }
     let (lo, hi) = turn_range(j, v);
     if lo > hi {
         return None;
     }
-    let at = |k: i64| v + 2.0 * PI * k as Real;
     if w <= 0.0 {
         // Weight 0: every equivalent ties, the lowest wins; negative: the farthest wins.
         if w == 0.0 {
@@ -953,17 +1024,29 @@ fn nearest_turn(j: &crate::model::Joint, v: Real, r: Real, w: Real) -> Option<Re
             a
         });
     }
-    // The cost is convex in k: the nearest k, clamped, with its neighbours for exact ties.
-    let k0 = (((r - v) / (2.0 * PI)).round() as i64).clamp(lo, hi);
-    let mut best = (Real::INFINITY, 0.0);
-    for k in (k0 - 1).max(lo)..=(k0 + 1).min(hi) {
-        let x = at(k);
-        let c = w * (x - r) * (x - r);
-        if c < best.0 {
-            best = (c, x);
+    // The cost is convex in x: the nearest equivalent of r if it is inside the limits (or
+    // the one below it on an exact tie), else the nearest end of the turn range.
+    let t = (r - v) / (2.0 * PI);
+    let k0 = if t >= 0.0 {
+        (t + 0.5) as i64
+    } else {
+        -((0.5 - t) as i64)
+    };
+    let k0 = k0.clamp(lo, hi);
+    let x = at(k0);
+    if k0 > lo {
+        let below = at(k0 - 1);
+        if w * (below - r) * (below - r) <= w * (x - r) * (x - r) {
+            return Some(below);
         }
     }
-    Some(best.1)
+    if k0 < hi {
+        let above = at(k0 + 1);
+        if w * (above - r) * (above - r) < w * (x - r) * (x - r) {
+            return Some(above);
+        }
+    }
+    Some(x)
 }
 
 /// [`Expand::OnePerBranch`]'s value of one joint: `v` (wrapped) if it is inside the limits
@@ -976,6 +1059,11 @@ fn branch_value(j: &crate::model::Joint, v: Real) -> Real {
     // Inside the limits (and fewer than 16 turns above the lower one: turn_range then has
     // lo ≤ 0 ≤ hi): v itself, as below, without the divisions and roundings.
     if j.limits.contains(v) && v - j.limits.min < 32.0 * PI {
+        return v;
+    }
+    // Outside the limits with both neighbouring equivalents outside too (the others are
+    // farther): no equivalent inside, v itself, again without the divisions.
+    if !j.limits.contains(v) && v + 2.0 * PI > j.limits.max && v - 2.0 * PI < j.limits.min {
         return v;
     }
     let (lo, hi) = turn_range(j, v);
@@ -1089,19 +1177,28 @@ fn put_solution(
             within_limits: false,
         });
     }
-    let s = &mut out[used];
-    s.joints.clear();
-    s.joints.extend(joints);
-    s.within_limits = model
+    // One pass into arrays, then two slice copies (no per-element capacity checks).
+    let (mut q, mut turns, mut within, mut n) = ([0.0; MAX_DOF], [0; MAX_DOF], true, 0);
+    for ((j, v), (slot, turn)) in model
         .joints
         .iter()
-        .zip(&s.joints)
-        .all(|(j, v)| j.limits.contains(*v));
+        .zip(joints)
+        .zip(q.iter_mut().zip(turns.iter_mut()))
+    {
+        *slot = v;
+        *turn = turn_of(v);
+        within &= j.limits.contains(v);
+        n += 1;
+    }
+    let s = &mut out[used];
+    s.joints.clear();
+    s.joints.extend_from_slice(&q[..n]);
+    s.within_limits = within;
     s.config.shoulder = b.shoulder;
     s.config.elbow = b.elbow;
     s.config.wrist = b.wrist;
     s.config.turns.clear();
-    s.config.turns.extend(s.joints.iter().map(|v| turn_of(*v)));
+    s.config.turns.extend_from_slice(&turns[..n]);
     used + 1
 }
 
@@ -1235,7 +1332,7 @@ mod tests {
                         solver.spherical(&target, &mut b).unwrap(),
                     )
                 };
-                let na = na.expect("random targets are not singular");
+                let na = na.expect("random targets are not singular").n;
                 assert_eq!(na, nb, "{name} {q:?}");
                 for (x, y) in a[..na].iter().zip(&b[..nb]) {
                     assert!(same_mod_2pi(&x.q, &y.q), "{name} {q:?}: {x:?} vs {y:?}");
@@ -1258,6 +1355,18 @@ mod tests {
         } else {
             *c.iter().min_by(|a, b| a.abs().total_cmp(&b.abs())).unwrap()
         }
+    }
+
+    #[test]
+    fn integer_floor_and_ceil_match_the_library() {
+        for x in [
+            -3.5, -3.0, -2.9, -0.5, -0.0, 0.0, 1e-300, 0.3, 1.0, 2.5, 7.0, 1e15, -1e15,
+        ] {
+            assert_eq!(floor_int(x), x.floor() as i64, "{x}");
+            assert_eq!(ceil_int(x), x.ceil() as i64, "{x}");
+        }
+        assert_eq!(floor_int(Real::INFINITY), i64::MAX);
+        assert_eq!(ceil_int(Real::NEG_INFINITY), i64::MIN);
     }
 
     #[test]
