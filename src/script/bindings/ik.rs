@@ -14,8 +14,8 @@
 
 use super::{fail, float_array, lift, num, num_vec, reg, type_label, Fallible, Robot};
 use crate::kinematics::ik::{
-    abb_quadrant, closest, ik_numeric, kuka_turn, matching, turn_of, Config, Expand, IkError,
-    IkSolution, NumericIk, NumericIkData, NumericIkOptions,
+    abb_quadrant, ik_numeric, kuka_turn, matching, turn_of, Config, Expand, IkError, IkSolution,
+    NumericIk, NumericIkData, NumericIkOptions,
 };
 use crate::kinematics::singularity::singularities;
 use crate::kinematics::{
@@ -219,14 +219,14 @@ fn ik_closest(
             ))),
         };
     }
-    let all = solutions(r, target, Expand::AllTurns)?;
-    match closest(&all, &reference, weights.as_deref()) {
-        Some(s) => Ok(float_array(s.joints.iter().copied())),
-        None => Err(fail(format!(
-            "{} has no IK solution for this target",
-            r.model.name
-        ))),
-    }
+    // The same pick as `closest` over every 2π-equivalent, without listing them.
+    let solver = match r.analytic_ik() {
+        Ok(s) => s,
+        Err(e) => return Err(fail(e.to_string())),
+    };
+    let mut best = IkSolution::default();
+    lift(solver.solve_closest(&r.model, target, &reference, weights.as_deref(), &mut best))?;
+    Ok(float_array(best.joints.iter().copied()))
 }
 
 /// The joints of the first solution inside the limits whose label matches `label`.
