@@ -13,7 +13,7 @@ use hour_program::program;
 use criterion::{criterion_group, criterion_main, Criterion};
 use robosim::capture::{Capture, CaptureObserver};
 use robosim::controller::Controller;
-use robosim::log::{RecordRate, Recorder, RecorderOptions};
+use robosim::log::{Compression, RecordRate, Recorder, RecorderOptions};
 use robosim::model::load_robot;
 use std::path::Path;
 use std::time::Instant;
@@ -28,7 +28,7 @@ fn controller() -> Controller {
 
 /// Runs the hour with recording at `rate` into a temporary file and prints the overhead
 /// over `wall` (the unlogged run's wall-clock seconds).
-fn logged_hour(wall: f64, rate: RecordRate, label: &str) {
+fn logged_hour(wall: f64, rate: RecordRate, compression: Compression, label: &str) {
     let dir = std::env::temp_dir().join(format!("robosim-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("hour.mcap");
@@ -36,6 +36,7 @@ fn logged_hour(wall: f64, rate: RecordRate, label: &str) {
     let start = Instant::now();
     let opts = RecorderOptions {
         rate,
+        compression,
         ..Default::default()
     };
     let recorder = Recorder::create(&path, opts).expect("recording");
@@ -50,9 +51,10 @@ fn logged_hour(wall: f64, rate: RecordRate, label: &str) {
     let cycles = logged.time() / logged.interpolation_cycle();
     let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
     eprintln!(
-        "with recording ({label}): {:.0} s of robot time in {wall_logged:.3} s = {:.0}× real time; overhead {:.3} s ({:.2} µs per cycle), file {:.1} MB",
+        "with recording ({label}, {compression:?}): {:.0} s of robot time in {wall_logged:.3} s = {:.0}× real time; with/without = {:.2}; overhead {:.3} s ({:.2} µs per cycle), file {:.1} MB",
         logged.time(),
         logged.time() / wall_logged,
+        wall_logged / wall,
         wall_logged - wall,
         (wall_logged - wall) / cycles * 1e6,
         size as f64 / 1e6
@@ -72,7 +74,10 @@ fn bench_controller(c: &mut Criterion) {
         ctl.time() / wall
     );
     // The same hour with recording at the default rate, and decimated.
-    logged_hour(wall, RecordRate::default(), "default rate");
+    let compressions = [Compression::Zstd, Compression::Lz4, Compression::None];
+    for c in compressions {
+        logged_hour(wall, RecordRate::default(), c, "default rate");
+    }
     let every_10 = RecordRate {
         joints_every: 10,
         tf_every: 10,
@@ -81,6 +86,7 @@ fn bench_controller(c: &mut Criterion) {
     logged_hour(
         wall,
         every_10,
+        Compression::default(),
         "joints and tf every 10th cycle, scene every 50th",
     );
     let mut group = c.benchmark_group("controller");

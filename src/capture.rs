@@ -9,9 +9,12 @@
 
 use crate::controller::{CycleObserver, Event, Sample};
 use crate::kinematics::{forward_kinematics, FkData};
-use crate::log::{CycleData, Level, LogError, NamedFrame, Recorder, RecordingInfo};
-use crate::math::{Pose, Real};
+use crate::log::{
+    CycleData, Level, LogError, NamedFrame, Recorder, RecordingInfo, SceneObject, SceneShape,
+};
+use crate::math::{Pose, Real, Vec3};
 use crate::model::RobotModel;
+use crate::world::{ShapeSpec, World};
 use std::cell::RefCell;
 use std::rc::Rc;
 
@@ -33,6 +36,11 @@ pub struct Capture {
     dt: Real,
     /// The first write error; recording stops there.
     error: Option<LogError>,
+    /// The world revision last written to `/scene/static` (`None`: no cell seen yet).
+    cell_revision: Option<u64>,
+    /// Contacts reported for a planned move, written when the robot gets there (or when the
+    /// move stops short of them): time (s), point (world, m), the two bodies.
+    pending_contacts: Vec<(Real, Vec3, String)>,
 }
 
 /// The slot a capture lives in, shared by the observer and the script bindings.
@@ -52,6 +60,8 @@ impl Capture {
             last_tcp: None,
             dt: 0.0,
             error: None,
+            cell_revision: None,
+            pending_contacts: Vec::new(),
         }
     }
 
@@ -77,6 +87,8 @@ impl Capture {
         self.info.robot_file = robot_file.to_string();
         self.time = time;
         self.last_tcp = None;
+        self.cell_revision = None;
+        self.recorder.robot_changed();
         let r = self.recorder.metadata(&self.info);
         self.keep(r);
     }
@@ -91,6 +103,23 @@ impl Capture {
     pub fn cycle(&mut self, s: &Sample<'_>) {
         if self.error.is_some() {
             return;
+        }
+        if self.kin.is_none() {
+            return;
+        }
+        match s.world {
+            Some(w) if self.cell_revision != Some(w.revision()) => {
+                self.cell_revision = Some(w.revision());
+                let (obstacles, attached) = cell_objects(w);
+                let r = self.recorder.cell(s.time, obstacles, attached);
+                self.keep(r);
+            }
+            None if self.cell_revision.is_some() => {
+                self.cell_revision = None;
+                let r = self.recorder.cell(s.time, Vec::new(), None);
+                self.keep(r);
+            }
+            _ => {}
         }
         let Some(k) = self.kin.as_mut() else {
             return;
@@ -135,9 +164,26 @@ impl Capture {
             world_from_tcp: s.world_from_tcp,
             speed,
             angular_speed,
+            world_from_user_base: s.world_from_base,
         };
         let r = self.recorder.cycle(&data);
         self.keep(r);
+        if !self.pending_contacts.is_empty() {
+            self.write_contacts(Some(s.time));
+        }
+    }
+
+    /// Writes the pending collision markers due by `until` (all of them for `None`).
+    fn write_contacts(&mut self, until: Option<Real>) {
+        let due = |t: Real| until.is_none_or(|u| t <= u + 1e-12);
+        let (now, later): (Vec<_>, Vec<_>) = std::mem::take(&mut self.pending_contacts)
+            .into_iter()
+            .partition(|c| due(c.0));
+        self.pending_contacts = later;
+        for (_, point, what) in now {
+            let r = self.recorder.collision(self.time, point, &what);
+            self.keep(r);
+        }
     }
 
     /// Records a controller event on `/log` (a taught point also on `/tf` and `/scene`).
@@ -145,7 +191,34 @@ impl Capture {
         if self.error.is_some() {
             return;
         }
+        if matches!(e, Event::Error { .. } | Event::MoveFinished { .. }) {
+            self.write_contacts(None);
+        }
         let r = match e {
+            Event::Contact {
+                command,
+                contact,
+                time,
+            } => {
+                // The marker sits between the two witness points (equal for a touch).
+                let point = (contact.point_a + contact.point_b) * 0.5;
+                let what = format!("{} / {}", contact.a, contact.b);
+                self.pending_contacts.push((*time, point, what.clone()));
+                self.recorder.log(
+                    self.time,
+                    Level::Warning,
+                    "controller",
+                    &format!(
+                        "{command}: contact {what} at ({:.1}, {:.1}, {:.1}) mm, distance {:.1} mm, at t = {time:.3} s",
+                        point.x * 1e3,
+                        point.y * 1e3,
+                        point.z * 1e3,
+                        contact.distance * 1e3
+                    ),
+                    "",
+                    0,
+                )
+            }
             Event::MoveStarted {
                 command,
                 description,
@@ -219,6 +292,47 @@ impl Capture {
     }
 }
 
+/// A scene shape as plain log data.
+fn scene_shape(s: &ShapeSpec) -> SceneShape {
+    match s {
+        ShapeSpec::Box { size } => SceneShape::Box { size: *size },
+        ShapeSpec::Sphere { radius } => SceneShape::Sphere { radius: *radius },
+        ShapeSpec::Cylinder { radius, height } => SceneShape::Cylinder {
+            radius: *radius,
+            height: *height,
+        },
+        ShapeSpec::Capsule { radius, height } => SceneShape::Capsule {
+            radius: *radius,
+            height: *height,
+        },
+        ShapeSpec::Mesh {
+            vertices,
+            triangles,
+        } => SceneShape::Mesh {
+            vertices: vertices.clone(),
+            triangles: triangles.clone(),
+        },
+    }
+}
+
+/// The cell's free objects (world poses) and the attached one (its pose in the TCP frame).
+fn cell_objects(w: &World) -> (Vec<SceneObject>, Option<SceneObject>) {
+    let obstacles = w
+        .objects()
+        .map(|o| SceneObject {
+            name: o.name.clone(),
+            shape: scene_shape(&o.shape),
+            placement: o.world_from_object,
+        })
+        .collect();
+    let attached = w.grasp.as_ref().map(|g| SceneObject {
+        name: g.body.object.name.clone(),
+        shape: scene_shape(&g.body.object.shape),
+        placement: g.tcp_from_object,
+    });
+    (obstacles, attached)
+}
+
 /// The controller's observer: forwards to the capture in the slot, if there is one.
 pub struct CaptureObserver(pub SharedCapture);
 
@@ -237,5 +351,62 @@ impl CycleObserver for CaptureObserver {
                 c.event(event);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{Controller, MoveOptions};
+    use crate::log::RecorderOptions;
+
+    /// A panic while a recording is in progress unwinds through the recorder's `Drop`, which
+    /// finishes the file: it has a summary and every message written before the panic.
+    #[test]
+    fn a_panic_during_a_recording_leaves_a_complete_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("panic.mcap");
+        let model = crate::model::load_robot(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ur5.toml"),
+        )
+        .unwrap();
+        let opts = RecorderOptions::default();
+        let result = std::panic::catch_unwind(|| {
+            let mut ctl = Controller::new(model);
+            let slot: SharedCapture = Rc::new(RefCell::new(None));
+            let mut capture = Capture::new(Recorder::create(&path, opts).unwrap(), "panic test");
+            capture.attach(ctl.model(), "robots/ur5.toml", 0.0);
+            *slot.borrow_mut() = Some(capture);
+            ctl.add_observer(Box::new(CaptureObserver(slot.clone())));
+            let r = ctl
+                .move_joints(
+                    &[0.3, -1.9, 1.9, -1.57, -1.57, 0.0],
+                    &MoveOptions::default(),
+                )
+                .unwrap();
+            if r.cycles > 0 {
+                panic!("deliberate panic after {} cycles", r.cycles);
+            }
+            r.cycles
+        });
+        let payload = result.expect_err("the closure panics");
+        let text = payload.downcast_ref::<String>().unwrap();
+        let cycles: usize = text
+            .strip_prefix("deliberate panic after ")
+            .and_then(|t| t.strip_suffix(" cycles"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        // `complete`: the summary and footer were written.
+        let info = crate::log::info(&path).unwrap();
+        assert!(info.complete);
+        let joints = info
+            .channels
+            .iter()
+            .find(|c| c.topic == "/joint_states")
+            .unwrap();
+        // Every cycle of the move up to the panic: joint states at every cycle by default.
+        assert_eq!(joints.messages as usize, cycles);
+        assert_eq!(info.metadata["robosim"]["robot"], "ur5");
     }
 }

@@ -109,8 +109,32 @@ fn a_recording_reads_back_with_schemas_counts_times_and_fk() {
     assert_eq!(c["/joint_states"], cycles / 2);
     assert_eq!(c["/tcp"], cycles / 2);
     assert_eq!(c["/tf"], cycles / 5);
-    // One scene update per 25 cycles plus one for the taught point.
-    assert_eq!(c["/scene"], cycles / 25 + 1);
+    // The TCP path: one scene update per 25 cycles.
+    assert_eq!(c["/scene"], cycles / 25);
+    // Snapshots of what moves only with /tf or not at all: the robot's links at the first
+    // scene update, again when the point is taught.
+    assert_eq!(c["/scene/static"], 2);
+    let snapshot = msgs.iter().rfind(|m| m.0 == "/scene/static").unwrap();
+    let ids: Vec<&str> = snapshot.3["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(ids.len(), 10, "{ids:?}");
+    assert_eq!(ids[0], "robot/base");
+    assert_eq!(ids[8], "robot/flange");
+    assert_eq!(ids[9], "point/work");
+    assert_eq!(
+        snapshot.3["deletions"][0]["type"], 1,
+        "a snapshot replaces all"
+    );
+    // Joint names are in the first /joint_states message only.
+    let with_names = msgs
+        .iter()
+        .filter(|m| m.0 == "/joint_states" && m.3.get("name").is_some())
+        .count();
+    assert_eq!(with_names, 1);
     // Log times never go backwards and end at the controller clock.
     assert!(msgs.windows(2).all(|w| w[0].2 <= w[1].2));
     let last_joint = msgs.iter().rfind(|m| m.0 == "/joint_states").unwrap();
@@ -147,10 +171,11 @@ fn a_recording_reads_back_with_schemas_counts_times_and_fk() {
         .iter()
         .map(|t| t["child_frame_id"].as_str().unwrap())
         .collect();
-    assert_eq!(children.len(), 10, "{children:?}");
+    assert_eq!(children.len(), 11, "{children:?}");
     assert_eq!(children[0], "base");
     assert_eq!(children[8], "tcp");
-    assert_eq!(children[9], "point/work");
+    assert_eq!(children[9], "user_base");
+    assert_eq!(children[10], "point/work");
     // Print output and move events are on /log.
     let logs: Vec<&str> = msgs
         .iter()
@@ -398,4 +423,131 @@ fn log_info_and_export_print_counts_and_csv() {
         "{}",
         stderr(&o)
     );
+}
+
+/// A cell: a table below the TCP, a part attached to the tool, a LIN down into the table.
+const CELL: &str = r#"
+use_robot("ur5");
+move_joints([0.0, deg(-90), deg(90), deg(-90), deg(-90), 0.0]);
+let above = tcp();
+add_box("table", pose(0.0, 0.0, -0.20) * above, [0.3, 0.3, 0.1]);
+add_box("part", pose(0.0, 0.0, -0.07) * above, [0.04, 0.04, 0.04]);
+attach("part");
+let msg = "";
+try { move_lin(pose(0.0, 0.0, -0.3) * above); } catch (e) { msg = e; }
+assert(msg.contains("table"), msg);
+move_lin(above);
+set_base(pose(0.1, 0.2, 0.0));
+move_joints([0.0, deg(-90), deg(90), deg(-90), deg(-90), 0.3]);
+"#;
+
+fn entity<'a>(snapshot: &'a Value, id_prefix: &str) -> &'a Value {
+    snapshot["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["id"].as_str().unwrap().starts_with(id_prefix))
+        .unwrap_or_else(|| panic!("no entity {id_prefix}* in {snapshot}"))
+}
+
+fn xyz(v: &Value) -> [f64; 3] {
+    [
+        v["x"].as_f64().unwrap(),
+        v["y"].as_f64().unwrap(),
+        v["z"].as_f64().unwrap(),
+    ]
+}
+
+#[test]
+fn the_cell_attached_part_collision_marker_and_user_base_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = script_in(dir.path(), "cell.rhai", CELL);
+    let log = dir.path().join("cell.mcap");
+    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let msgs = messages(&log);
+    // Where the TCP is, by FK of the joints the script moves to.
+    let model = robot("ur5");
+    let d = std::f64::consts::FRAC_PI_2;
+    let above = robosim::kinematics::tcp_pose(&model, &[0.0, -d, d, -d, -d, 0.0]).unwrap();
+    let a = above.translation.vector;
+    let snapshot = &msgs.iter().rfind(|m| m.0 == "/scene/static").unwrap().3;
+    // The table: a cube 0.2 m below the TCP, 0.3 × 0.3 × 0.1 m, in the world.
+    let table = entity(snapshot, "object/table");
+    assert_eq!(table["frame_id"], "world");
+    let cube = &table["cubes"][0];
+    let p = xyz(&cube["pose"]["position"]);
+    for (got, want) in p.iter().zip([a.x, a.y, a.z - 0.2]) {
+        assert!((got - want).abs() < 1e-6, "table at {p:?}");
+    }
+    assert_eq!(xyz(&cube["size"]), [0.3, 0.3, 0.1]);
+    // The part moves with the tool: frame-locked to `tcp`, 70 mm below the TCP in the
+    // world when it was attached, i.e. Rᵀ·(0, 0, −0.07) in the TCP frame.
+    let part = entity(snapshot, "attached/part");
+    assert_eq!(part["frame_id"], "tcp");
+    assert_eq!(part["frame_locked"], true);
+    let want = above.rotation.inverse() * robosim::math::Vec3::new(0.0, 0.0, -0.07);
+    let p = xyz(&part["cubes"][0]["pose"]["position"]);
+    for (got, want) in p.iter().zip([want.x, want.y, want.z]) {
+        assert!((got - want).abs() < 1e-6, "part at {p:?}");
+    }
+    // The collision marker: red, on the table's top face (0.15 m below the TCP) within the
+    // check step (5 mm), and above the table's footprint.
+    let marker = entity(snapshot, "collision/");
+    assert!(marker["id"].as_str().unwrap().contains("table"), "{marker}");
+    let sphere = &marker["spheres"][0];
+    assert_eq!(sphere["color"]["r"], 1.0);
+    assert_eq!(sphere["color"]["g"], 0.0);
+    let m = xyz(&sphere["pose"]["position"]);
+    assert!(
+        (m[2] - (a.z - 0.15)).abs() < 0.006,
+        "marker at {m:?}, TCP at {a:?}"
+    );
+    assert!(
+        (m[0] - a.x).abs() < 0.15 && (m[1] - a.y).abs() < 0.15,
+        "{m:?}"
+    );
+    // The contact is on /log as a warning, and the failed move as an error.
+    let levels: Vec<i64> = msgs
+        .iter()
+        .filter(|m| m.0 == "/log")
+        .filter(|m| m.3["message"].as_str().unwrap().contains("table"))
+        .map(|m| m.3["level"].as_i64().unwrap())
+        .collect();
+    assert!(levels.contains(&3) && levels.contains(&4), "{levels:?}");
+    // The user base set at the end is on /tf.
+    let tf = &msgs.iter().rfind(|m| m.0 == "/tf").unwrap().3;
+    let ub = tf["transforms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["child_frame_id"] == "user_base")
+        .unwrap();
+    assert_eq!(ub["parent_frame_id"], "world");
+    assert_eq!(xyz(&ub["translation"]), [0.1, 0.2, 0.0]);
+}
+
+#[test]
+fn ctrl_c_stops_robosim_check_with_a_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = script_in(dir.path(), "long.rhai", LONG);
+    let child = Command::new(env!("CARGO_BIN_EXE_robosim"))
+        .args(["check", script.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough for the handler to be installed and the script to be running.
+    std::thread::sleep(Duration::from_secs(3));
+    let start = Instant::now();
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    assert!(start.elapsed() < Duration::from_secs(30), "no hang");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("INTERRUPTED"), "{}", stdout(&o));
 }

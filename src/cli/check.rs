@@ -1,6 +1,8 @@
 //! `robosim check [PATH...]`: runs every exercise script, each in a fresh engine, one line
 //! per script and the closing line `N passed, N failed`. A failing script's printed output
-//! is shown below its error.
+//! is shown below its error. Ctrl-C stops the running script at its next operation; the
+//! check then ends with `interrupted` and exit status 1 (the scripts not yet run are not
+//! counted).
 
 use super::run::render_error;
 use anyhow::Context;
@@ -24,8 +26,14 @@ pub fn check(paths: &[PathBuf], opts: &ScriptOptions) -> anyhow::Result<ExitCode
     if scripts.is_empty() {
         anyhow::bail!("no *.rhai scripts found in {}", display_list(&roots));
     }
+    // As in `run`: Ctrl-C sets the flag the engine polls; the script ends with an error.
+    let _ = ctrlc::set_handler(|| {
+        robosim::script::interrupt_flag().store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    let interrupted =
+        || robosim::script::interrupt_flag().load(std::sync::atomic::Ordering::Relaxed);
     let (mut passed, mut failed) = (0, 0);
-    for script in &scripts {
+    for (i, script) in scripts.iter().enumerate() {
         let output = Rc::new(RefCell::new(String::new()));
         let sink_buf = output.clone();
         let sink: PrintSink = Rc::new(move |s: &str| {
@@ -36,6 +44,16 @@ pub fn check(paths: &[PathBuf], opts: &ScriptOptions) -> anyhow::Result<ExitCode
         let start = Instant::now();
         let result = run_file(script, opts, sink);
         let ms = start.elapsed().as_secs_f64() * 1e3;
+        if interrupted() {
+            println!("INTERRUPTED {} ({ms:.0} ms)", script.display());
+            println!(
+                "{passed} passed, {failed} failed, interrupted ({} of {} scripts not run)",
+                scripts.len() - i - 1,
+                scripts.len()
+            );
+            eprintln!("error: interrupted (Ctrl-C)");
+            return Ok(ExitCode::from(1));
+        }
         match result {
             Ok(_) => {
                 passed += 1;

@@ -68,7 +68,7 @@ pub struct LogArgs {
     /// Write /tf every N cycles.
     #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every)]
     log_tf_every: u32,
-    /// Write /scene (links, TCP path) every N cycles.
+    /// Write the TCP path on /scene every N cycles.
     #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every)]
     log_scene_every: u32,
 }

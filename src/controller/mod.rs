@@ -131,6 +131,10 @@ pub struct Sample<'a> {
     pub qdd: &'a [Real],
     /// TCP (with the active tool) in the world.
     pub world_from_tcp: Pose,
+    /// The active base (user) frame in the world.
+    pub world_from_base: Pose,
+    /// The cell, if any (observers cache against [`World::revision`]).
+    pub world: Option<&'a World>,
 }
 
 /// Things that happen, for logs.
@@ -152,6 +156,14 @@ pub enum Event {
     },
     Taught {
         name: String,
+        time: Real,
+    },
+    /// A planned cycle touches the cell (or violates the minimum clearance): the contact and
+    /// the simulated time (s) at which the robot would reach it. In stop mode the robot halts
+    /// before that time; in warn mode it moves through.
+    Contact {
+        command: &'static str,
+        contact: Contact,
         time: Real,
     },
 }
@@ -614,6 +626,15 @@ impl Controller {
                 (self.min_clearance, self.collision_step),
             );
             if let Ok(Some((s, c))) = found {
+                let time = self.time + (k as Real + s) * self.cycle_time;
+                let event = Event::Contact {
+                    command,
+                    contact: c.clone(),
+                    time,
+                };
+                for o in &mut self.observers {
+                    o.event(&event);
+                }
                 let fraction = if total > 0.0 {
                     (done + s * step) / total
                 } else {
@@ -770,6 +791,8 @@ impl Controller {
             qd: &self.qd,
             qdd: &self.qdd,
             world_from_tcp: world,
+            world_from_base: self.base,
+            world: self.world.as_ref(),
         };
         for o in &mut self.observers {
             o.cycle(&sample);

@@ -6,16 +6,21 @@
 //! |-----------------|-------------------------------|----------------------------------------------|
 //! | `/joint_states` | `robosim.JointState`          | names, positions, velocities, accelerations  |
 //! | `/tcp`          | `robosim.TcpState`            | TCP pose in the world, speed, angular speed  |
-//! | `/tf`           | `foxglove.FrameTransforms`    | world → base → joints → flange → tcp, points |
-//! | `/scene`        | `foxglove.SceneUpdate`        | links as cylinders, TCP path, taught points  |
+//! | `/tf`           | `foxglove.FrameTransforms`    | world → base → joints → flange → tcp, user base, points |
+//! | `/scene`        | `foxglove.SceneUpdate`        | the TCP path (one line strip per update)     |
+//! | `/scene/static` | `foxglove.SceneUpdate`        | links, obstacles, attached object, points, collision markers |
 //! | `/log`          | `foxglove.Log`                | print output, move events, errors            |
 //!
 //! **Time**: log time = publish time = the controller clock in nanoseconds. Nothing in a
 //! file depends on the wall clock, so the same program gives the same bytes.
 //!
-//! **Rate** ([`RecordRate`]): joint states and `/tcp` every cycle by default, `/tf` every 5th
-//! cycle (20 ms at the default 4 ms cycle), `/scene` every 25th (100 ms): frames and scene
-//! are what a viewer animates, 50 Hz and 10 Hz are smooth, and they are the bulky messages.
+//! **Rate** ([`RecordRate`]): joint states and `/tcp` every cycle by default (plots want every
+//! interpolator step), `/tf` every 10th cycle (40 ms at the default 4 ms cycle, 25 Hz) and the
+//! TCP path on `/scene` every 25th (100 ms): frames are what a 3D view animates, 25 Hz is
+//! video rate, and they are the bulky messages. `/scene/static` holds complete snapshots of
+//! what moves only with `/tf` or not at all (robot links frame-locked to their frames,
+//! obstacles, the attached object, taught points, collision markers), written when they
+//! change. Numbers on the per-cycle channels are rounded to 6 decimals (1 µm, 1 µrad).
 //!
 //! **Crash safety**: the current chunk is closed and written out ([`mcap::Writer::flush`])
 //! whenever one simulated second has passed since the last flush, and by the writer when a
@@ -23,6 +28,7 @@
 //! (summary, footer), so an error, a panic or a caught Ctrl-C leave a complete file; after a
 //! hard kill [`recover`] rewrites the completed chunks into a complete file.
 
+mod json;
 mod read;
 mod schemas;
 
@@ -70,7 +76,7 @@ impl Default for RecordRate {
     fn default() -> Self {
         RecordRate {
             joints_every: 1,
-            tf_every: 5,
+            tf_every: 10,
             scene_every: 25,
         }
     }
@@ -84,6 +90,20 @@ pub struct RecorderOptions {
     pub flush_every: Real,
     /// Uncompressed chunk size (bytes) after which the writer starts a new chunk.
     pub chunk_bytes: u64,
+    pub compression: Compression,
+}
+
+/// How chunks are compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// zstd at level 1, single-threaded (the same bytes on every machine): files ≈ 0.6× the
+    /// lz4 size, but slower to write.
+    Zstd,
+    /// lz4 at its default (fast) level: the default, the cheaper of the two per cycle in
+    /// `cargo bench --bench controller` (see the README).
+    #[default]
+    Lz4,
+    None,
 }
 
 impl Default for RecorderOptions {
@@ -92,6 +112,7 @@ impl Default for RecorderOptions {
             rate: RecordRate::default(),
             flush_every: 1.0,
             chunk_bytes: 1 << 20,
+            compression: Compression::default(),
         }
     }
 }
@@ -136,16 +157,56 @@ pub struct CycleData<'a> {
     /// TCP speed (m/s) and angular speed (rad/s).
     pub speed: Real,
     pub angular_speed: Real,
+    /// The controller's active base (user) frame in the world, `/tf` frame `user_base`.
+    pub world_from_user_base: Pose,
+}
+
+/// A shape of the cell, in its own frame (metres): plain data, filled by the adapter.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SceneShape {
+    /// Centred box with full edge lengths.
+    Box {
+        size: Vec3,
+    },
+    Sphere {
+        radius: Real,
+    },
+    /// Along z, centred.
+    Cylinder {
+        radius: Real,
+        height: Real,
+    },
+    /// Along z, centred; `height` between the two hemisphere centres.
+    Capsule {
+        radius: Real,
+        height: Real,
+    },
+    Mesh {
+        vertices: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+/// An obstacle (`placement` = its pose in the world) or the object the tool holds
+/// (`placement` = its pose in the `tcp` frame, drawn frame-locked to it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneObject {
+    pub name: String,
+    pub shape: SceneShape,
+    pub placement: Pose,
 }
 
 /// The name of the fixed frame every other frame hangs from.
 pub const WORLD_FRAME: &str = "world";
+/// The `/tf` frame of the controller's active base (user) frame (`set_base`).
+pub const USER_BASE_FRAME: &str = "user_base";
 
 struct Channels {
     joints: u16,
     tcp: u16,
     tf: u16,
     scene: u16,
+    scene_static: u16,
     log: u16,
 }
 
@@ -164,6 +225,17 @@ pub struct Recorder {
     path_points: Vec<Vec3>,
     path_segments: u64,
     points: BTreeMap<String, Pose>,
+    /// Per chain frame: the next frame's origin in this frame (what the link cylinder spans),
+    /// as last written to `/scene/static`.
+    links: Vec<(String, Vec3)>,
+    /// The robot changed: its links are redrawn at the next scene update.
+    robot_due: bool,
+    /// The next `/joint_states` carries the joint names (the first after a robot change).
+    names_due: bool,
+    obstacles: Vec<SceneObject>,
+    attached: Option<SceneObject>,
+    /// Collision markers: the contact point and the two bodies.
+    contacts: Vec<(Vec3, String)>,
     buf: Vec<u8>,
 }
 
@@ -243,39 +315,6 @@ fn pose_msg(p: &Pose) -> PoseMsg {
 }
 
 #[derive(Serialize)]
-struct JointStateMsg<'a> {
-    timestamp: Stamp,
-    name: &'a [String],
-    position: &'a [Real],
-    velocity: &'a [Real],
-    acceleration: &'a [Real],
-}
-
-#[derive(Serialize)]
-struct TcpMsg {
-    timestamp: Stamp,
-    frame_id: &'static str,
-    position: V3,
-    orientation: Q4,
-    speed: Real,
-    angular_speed: Real,
-}
-
-#[derive(Serialize)]
-struct TransformMsg<'a> {
-    timestamp: Stamp,
-    parent_frame_id: &'a str,
-    child_frame_id: &'a str,
-    translation: V3,
-    rotation: Q4,
-}
-
-#[derive(Serialize)]
-struct TransformsMsg<'a> {
-    transforms: Vec<TransformMsg<'a>>,
-}
-
-#[derive(Serialize)]
 struct Cylinder {
     pose: PoseMsg,
     size: V3,
@@ -305,33 +344,115 @@ struct Line {
 #[derive(Serialize)]
 struct Entity {
     timestamp: Stamp,
-    frame_id: &'static str,
+    frame_id: String,
     id: String,
     lifetime: Stamp,
     frame_locked: bool,
+    cubes: Vec<Cube>,
     cylinders: Vec<Cylinder>,
     spheres: Vec<Sphere>,
     lines: Vec<Line>,
+    triangles: Vec<Triangles>,
+}
+
+#[derive(Serialize)]
+struct Cube {
+    pose: PoseMsg,
+    size: V3,
+    color: Color,
+}
+
+#[derive(Serialize)]
+struct Triangles {
+    pose: PoseMsg,
+    points: Vec<V3>,
+    color: Color,
+    indices: Vec<u32>,
+}
+
+#[derive(Serialize)]
+struct Deletion {
+    timestamp: Stamp,
+    #[serde(rename = "type")]
+    kind: u8,
+    id: String,
+}
+
+/// The rotation taking z onto `d` (a cylinder's axis).
+fn z_to(d: &Vec3) -> Rotation {
+    Rotation::rotation_between(&Vec3::z(), d)
+        .unwrap_or_else(|| Rotation::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI))
+}
+
+/// Adds the primitives of `shape` placed at `pose` (in the entity's frame).
+fn add_shape(e: &mut Entity, shape: &SceneShape, pose: &Pose, color: Color) {
+    let size = |x: Real, y: Real, z: Real| V3 { x, y, z };
+    match shape {
+        SceneShape::Box { size: s } => e.cubes.push(Cube {
+            pose: pose_msg(pose),
+            size: size(s.x, s.y, s.z),
+            color,
+        }),
+        SceneShape::Sphere { radius } => e.spheres.push(Sphere {
+            pose: pose_msg(pose),
+            size: size(2.0 * radius, 2.0 * radius, 2.0 * radius),
+            color,
+        }),
+        SceneShape::Cylinder { radius, height } => e.cylinders.push(Cylinder {
+            pose: pose_msg(pose),
+            size: size(2.0 * radius, 2.0 * radius, *height),
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color,
+        }),
+        SceneShape::Capsule { radius, height } => {
+            e.cylinders.push(Cylinder {
+                pose: pose_msg(pose),
+                size: size(2.0 * radius, 2.0 * radius, *height),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color,
+            });
+            for z in [-height / 2.0, height / 2.0] {
+                e.spheres.push(Sphere {
+                    pose: pose_msg(&(pose * crate::math::translation(0.0, 0.0, z))),
+                    size: size(2.0 * radius, 2.0 * radius, 2.0 * radius),
+                    color,
+                });
+            }
+        }
+        SceneShape::Mesh {
+            vertices,
+            triangles,
+        } => e.triangles.push(Triangles {
+            pose: pose_msg(pose),
+            points: vertices.iter().map(v3).collect(),
+            color,
+            indices: triangles.iter().flatten().copied().collect(),
+        }),
+    }
 }
 
 impl Entity {
     fn new(t: u64, id: String) -> Entity {
         Entity {
             timestamp: stamp(t),
-            frame_id: WORLD_FRAME,
+            frame_id: WORLD_FRAME.to_string(),
             id,
             lifetime: stamp(0),
             frame_locked: false,
+            cubes: Vec::new(),
             cylinders: Vec::new(),
             spheres: Vec::new(),
             lines: Vec::new(),
+            triangles: Vec::new(),
         }
     }
 }
 
 #[derive(Serialize)]
 struct SceneMsg {
-    deletions: Vec<()>,
+    deletions: Vec<Deletion>,
     entities: Vec<Entity>,
 }
 
@@ -369,6 +490,26 @@ const POINT_COLOR: Color = Color {
     b: 0.2,
     a: 1.0,
 };
+const OBSTACLE_COLOR: Color = Color {
+    r: 0.55,
+    g: 0.57,
+    b: 0.6,
+    a: 0.8,
+};
+const ATTACHED_COLOR: Color = Color {
+    r: 0.9,
+    g: 0.8,
+    b: 0.1,
+    a: 1.0,
+};
+const CONTACT_COLOR: Color = Color {
+    r: 1.0,
+    g: 0.0,
+    b: 0.0,
+    a: 1.0,
+};
+/// Diameter of a collision marker (m).
+const CONTACT_DIAMETER: Real = 0.03;
 /// Diameter of the link cylinders and joint spheres (m).
 const LINK_DIAMETER: Real = 0.06;
 
@@ -383,9 +524,15 @@ impl Recorder {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
+        let (compression, level) = match opts.compression {
+            Compression::Zstd => (Some(mcap::Compression::Zstd), 1),
+            Compression::Lz4 => (Some(mcap::Compression::Lz4), 0),
+            Compression::None => (None, 0),
+        };
         let mut writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(1)
+            .compression(compression)
+            .compression_level(level)
+            .compression_threads(0)
             .chunk_size(Some(opts.chunk_bytes))
             .profile("")
             .create(BufWriter::new(file))
@@ -411,6 +558,11 @@ impl Recorder {
                 schemas::frame_transforms(),
             )?,
             scene: channel("/scene", "foxglove.SceneUpdate", schemas::scene_update())?,
+            scene_static: channel(
+                "/scene/static",
+                "foxglove.SceneUpdate",
+                schemas::scene_update(),
+            )?,
             log: channel("/log", "foxglove.Log", schemas::log())?,
         };
         let mut opts = opts;
@@ -431,6 +583,12 @@ impl Recorder {
             path_points: Vec::new(),
             path_segments: 0,
             points: BTreeMap::new(),
+            links: Vec::new(),
+            robot_due: true,
+            names_due: true,
+            obstacles: Vec::new(),
+            attached: None,
+            contacts: Vec::new(),
             buf: Vec::with_capacity(4096),
         })
     }
@@ -523,26 +681,15 @@ impl Recorder {
         let rate = self.opts.rate;
         let t = ns(c.time);
         if k % u64::from(rate.joints_every) == 0 {
-            self.encode(&JointStateMsg {
-                timestamp: stamp(t),
-                name: c.joint_names,
-                position: c.q,
-                velocity: c.qd,
-                acceleration: c.qdd,
-            })?;
+            self.write_joints(t, c)?;
             self.put(self.channels.joints, t)?;
-            self.encode(&TcpMsg {
-                timestamp: stamp(t),
-                frame_id: WORLD_FRAME,
-                position: v3(&c.world_from_tcp.translation.vector),
-                orientation: q4(&c.world_from_tcp.rotation),
-                speed: c.speed,
-                angular_speed: c.angular_speed,
-            })?;
+            self.names_due = false;
+            self.write_tcp(t, c);
             self.put(self.channels.tcp, t)?;
         }
         if k % u64::from(rate.tf_every) == 0 {
-            self.write_tf(t, c.frames)?;
+            self.write_tf(t, c.frames, &c.world_from_user_base);
+            self.put(self.channels.tf, t)?;
             self.path_points.push(c.world_from_tcp.translation.vector);
         }
         if k % u64::from(rate.scene_every) == 0 {
@@ -556,79 +703,151 @@ impl Recorder {
         Ok(())
     }
 
-    fn write_tf(&mut self, t: u64, frames: &[NamedFrame]) -> Result<(), LogError> {
-        let mut transforms = Vec::with_capacity(frames.len() + self.points.len());
-        let mut parent: Option<&NamedFrame> = None;
-        for f in frames {
-            let (parent_name, rel) = match parent {
-                Some(p) => (
-                    p.name.as_str(),
-                    p.world_from_frame.inverse() * f.world_from_frame,
-                ),
-                None => (WORLD_FRAME, f.world_from_frame),
-            };
-            transforms.push(TransformMsg {
-                timestamp: stamp(t),
-                parent_frame_id: parent_name,
-                child_frame_id: &f.name,
-                translation: v3(&rel.translation.vector),
-                rotation: q4(&rel.rotation),
-            });
-            parent = Some(f);
+    /// `/joint_states` into `self.buf` (hand-written JSON, see [`json`]).
+    fn write_joints(&mut self, t: u64, c: &CycleData<'_>) -> Result<(), LogError> {
+        let b = &mut self.buf;
+        b.clear();
+        b.extend_from_slice(b"{\"timestamp\":");
+        json::stamp(b, t);
+        if self.names_due {
+            b.extend_from_slice(b",\"name\":[");
+            for (i, n) in c.joint_names.iter().enumerate() {
+                if i > 0 {
+                    b.push(b',');
+                }
+                json::string(b, n);
+            }
+            b.push(b']');
         }
-        for (name, pose) in &self.points {
-            transforms.push(TransformMsg {
-                timestamp: stamp(t),
-                parent_frame_id: WORLD_FRAME,
-                child_frame_id: name,
-                translation: v3(&pose.translation.vector),
-                rotation: q4(&pose.rotation),
-            });
-        }
-        let msg = TransformsMsg { transforms };
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &msg).map_err(|e| LogError::Write {
-            path: self.path.clone(),
-            message: e.to_string(),
-        })?;
-        self.put(self.channels.tf, t)
+        b.extend_from_slice(b",\"position\":");
+        json::floats(b, c.q);
+        b.extend_from_slice(b",\"velocity\":");
+        json::floats(b, c.qd);
+        b.extend_from_slice(b",\"acceleration\":");
+        json::floats(b, c.qdd);
+        b.push(b'}');
+        Ok(())
     }
 
-    fn write_scene(&mut self, t: u64, frames: &[NamedFrame]) -> Result<(), LogError> {
-        let mut robot = Entity::new(t, "robot".to_string());
-        let z = Vec3::z();
-        for pair in frames.windows(2) {
-            let a = pair[0].world_from_frame.translation.vector;
-            let b = pair[1].world_from_frame.translation.vector;
-            let d = b - a;
-            let len = d.norm();
-            if len < 1e-6 {
-                continue;
+    /// `/tcp` into `self.buf`.
+    fn write_tcp(&mut self, t: u64, c: &CycleData<'_>) {
+        let b = &mut self.buf;
+        b.clear();
+        b.extend_from_slice(b"{\"timestamp\":");
+        json::stamp(b, t);
+        b.extend_from_slice(b",\"frame_id\":\"world\",\"position\":");
+        json::vec3(b, &c.world_from_tcp.translation.vector);
+        b.extend_from_slice(b",\"orientation\":");
+        json::quat(b, &c.world_from_tcp.rotation);
+        b.extend_from_slice(b",\"speed\":");
+        json::float(b, c.speed);
+        b.extend_from_slice(b",\"angular_speed\":");
+        json::float(b, c.angular_speed);
+        b.push(b'}');
+    }
+
+    /// `/tf` into `self.buf`: the chain, each frame relative to the one before, then the
+    /// taught points (and user frames) relative to the world.
+    fn write_tf(&mut self, t: u64, frames: &[NamedFrame], user_base: &Pose) {
+        let b = &mut self.buf;
+        b.clear();
+        b.extend_from_slice(b"{\"transforms\":[");
+        let mut first = true;
+        let mut one = |b: &mut Vec<u8>, parent: &str, child: &str, rel: &Pose| {
+            if !first {
+                b.push(b',');
             }
-            let rot = Rotation::rotation_between(&z, &d).unwrap_or_else(|| {
-                Rotation::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI)
-            });
-            robot.cylinders.push(Cylinder {
-                pose: PoseMsg {
-                    position: v3(&((a + b) * 0.5)),
-                    orientation: q4(&rot),
-                },
-                size: V3 {
-                    x: LINK_DIAMETER,
-                    y: LINK_DIAMETER,
-                    z: len,
-                },
-                bottom_scale: 1.0,
-                top_scale: 1.0,
-                color: LINK_COLOR,
-            });
-        }
+            first = false;
+            b.extend_from_slice(b"{\"timestamp\":");
+            json::stamp(b, t);
+            b.extend_from_slice(b",\"parent_frame_id\":");
+            json::string(b, parent);
+            b.extend_from_slice(b",\"child_frame_id\":");
+            json::string(b, child);
+            b.extend_from_slice(b",\"translation\":");
+            json::vec3(b, &rel.translation.vector);
+            b.extend_from_slice(b",\"rotation\":");
+            json::quat(b, &rel.rotation);
+            b.push(b'}');
+        };
+        let mut parent: Option<&NamedFrame> = None;
         for f in frames {
-            robot.spheres.push(Sphere {
-                pose: pose_msg(&Pose::from_parts(
-                    f.world_from_frame.translation,
-                    Rotation::identity(),
-                )),
+            match parent {
+                Some(p) => one(
+                    b,
+                    &p.name,
+                    &f.name,
+                    &(p.world_from_frame.inverse() * f.world_from_frame),
+                ),
+                None => one(b, WORLD_FRAME, &f.name, &f.world_from_frame),
+            }
+            parent = Some(f);
+        }
+        one(b, WORLD_FRAME, USER_BASE_FRAME, user_base);
+        for (name, pose) in &self.points {
+            one(b, WORLD_FRAME, name, pose);
+        }
+        b.extend_from_slice(b"]}");
+    }
+
+    /// `/scene`: the TCP path since the last update; `/scene/static` again when a link
+    /// changed (a new robot or tool, a prismatic joint moved).
+    fn write_scene(&mut self, t: u64, frames: &[NamedFrame]) -> Result<(), LogError> {
+        let mut changed = self.robot_due || self.links.len() + 1 != frames.len();
+        if !changed {
+            for (pair, (name, d)) in frames.windows(2).zip(&self.links) {
+                let rel = pair[0].world_from_frame.inverse() * pair[1].world_from_frame;
+                if *name != pair[0].name || (rel.translation.vector - d).norm() > 1e-9 {
+                    changed = true;
+                    break;
+                }
+            }
+        }
+        if changed {
+            self.robot_due = false;
+            self.links = frames
+                .windows(2)
+                .map(|pair| {
+                    let rel = pair[0].world_from_frame.inverse() * pair[1].world_from_frame;
+                    (pair[0].name.clone(), rel.translation.vector)
+                })
+                .collect();
+            self.write_static(t)?;
+        }
+        let mut path = Entity::new(t, format!("tcp_path/{}", self.path_segments));
+        self.path_segments += 1;
+        path.lines.push(Line {
+            kind: 0,
+            pose: pose_msg(&Pose::identity()),
+            thickness: 2.0,
+            scale_invariant: true,
+            points: self.path_points.iter().map(v3).collect(),
+            color: PATH_COLOR,
+        });
+        if let Some(&last) = self.path_points.last() {
+            self.path_points.clear();
+            self.path_points.push(last);
+        }
+        self.encode(&SceneMsg {
+            deletions: Vec::new(),
+            entities: vec![path],
+        })?;
+        self.put(self.channels.scene, t)
+    }
+
+    /// `/scene/static`: one complete snapshot of everything that does not move or moves
+    /// only with `/tf` (so Foxglove's "latest message" after a seek shows all of it):
+    /// deletes everything, then the robot links (frame-locked to their `/tf` frames), the
+    /// obstacles, the attached object (frame-locked to `tcp`), taught points and collision
+    /// markers.
+    fn write_static(&mut self, t: u64) -> Result<(), LogError> {
+        let mut entities = Vec::new();
+        for (name, d) in &self.links {
+            let mut e = Entity::new(t, format!("robot/{name}"));
+            e.frame_id = name.clone();
+            e.frame_locked = true;
+            e.spheres.push(Sphere {
+                pose: pose_msg(&Pose::identity()),
                 size: V3 {
                     x: LINK_DIAMETER * 1.3,
                     y: LINK_DIAMETER * 1.3,
@@ -636,57 +855,113 @@ impl Recorder {
                 },
                 color: JOINT_COLOR,
             });
+            let len = d.norm();
+            if len >= 1e-6 {
+                e.cylinders.push(Cylinder {
+                    pose: PoseMsg {
+                        position: v3(&(d * 0.5)),
+                        orientation: q4(&z_to(d)),
+                    },
+                    size: V3 {
+                        x: LINK_DIAMETER,
+                        y: LINK_DIAMETER,
+                        z: len,
+                    },
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color: LINK_COLOR,
+                });
+            }
+            entities.push(e);
         }
-        let mut entities = vec![robot];
-        if self.path_points.len() >= 2 {
-            let mut path = Entity::new(t, format!("tcp_path/{}", self.path_segments));
-            self.path_segments += 1;
-            path.lines.push(Line {
-                kind: 0,
-                pose: pose_msg(&Pose::identity()),
-                thickness: 2.0,
-                scale_invariant: true,
-                points: self.path_points.iter().map(v3).collect(),
-                color: PATH_COLOR,
+        for o in &self.obstacles {
+            let mut e = Entity::new(t, format!("object/{}", o.name));
+            add_shape(&mut e, &o.shape, &o.placement, OBSTACLE_COLOR);
+            entities.push(e);
+        }
+        if let Some(o) = &self.attached {
+            let mut e = Entity::new(t, format!("attached/{}", o.name));
+            e.frame_id = "tcp".to_string();
+            e.frame_locked = true;
+            add_shape(&mut e, &o.shape, &o.placement, ATTACHED_COLOR);
+            entities.push(e);
+        }
+        for (name, pose) in &self.points {
+            let mut e = Entity::new(t, name.clone());
+            e.spheres.push(Sphere {
+                pose: pose_msg(pose),
+                size: V3 {
+                    x: 0.02,
+                    y: 0.02,
+                    z: 0.02,
+                },
+                color: POINT_COLOR,
             });
-            entities.push(path);
-            let last = self.path_points[self.path_points.len() - 1];
-            self.path_points.clear();
-            self.path_points.push(last);
+            entities.push(e);
         }
-        let msg = SceneMsg {
-            deletions: Vec::new(),
+        for (i, (p, what)) in self.contacts.iter().enumerate() {
+            let mut e = Entity::new(t, format!("collision/{i}: {what}"));
+            e.spheres.push(Sphere {
+                pose: pose_msg(&crate::math::pose_from_parts(Rotation::identity(), *p)),
+                size: V3 {
+                    x: CONTACT_DIAMETER,
+                    y: CONTACT_DIAMETER,
+                    z: CONTACT_DIAMETER,
+                },
+                color: CONTACT_COLOR,
+            });
+            entities.push(e);
+        }
+        self.encode(&SceneMsg {
+            deletions: vec![Deletion {
+                timestamp: stamp(t),
+                kind: 1,
+                id: String::new(),
+            }],
             entities,
-        };
-        self.encode(&msg)?;
-        self.put(self.channels.scene, t)
+        })?;
+        self.put(self.channels.scene_static, t)
     }
 
-    /// Records a taught point: a `/tf` frame `point/NAME` from then on and a sphere on `/scene`.
+    /// A new robot follows: its joint names go into the next `/joint_states` and its links
+    /// are drawn anew.
+    pub fn robot_changed(&mut self) {
+        self.robot_due = true;
+        self.names_due = true;
+        self.links.clear();
+    }
+
+    /// The cell changed: `obstacles` in the world, `attached` in the `tcp` frame. Written to
+    /// `/scene/static` at once.
+    pub fn cell(
+        &mut self,
+        time: Real,
+        obstacles: Vec<SceneObject>,
+        attached: Option<SceneObject>,
+    ) -> Result<(), LogError> {
+        self.obstacles = obstacles;
+        self.attached = attached;
+        self.write_static(ns(time))
+    }
+
+    /// A collision marker (red sphere) at `point` (world, m) on `/scene/static`; `what`
+    /// names the two bodies.
+    pub fn collision(&mut self, time: Real, point: Vec3, what: &str) -> Result<(), LogError> {
+        self.contacts.push((point, what.to_string()));
+        self.write_static(ns(time))
+    }
+
+    /// Records a taught point: a `/tf` frame `point/NAME` from then on and a sphere on
+    /// `/scene/static`.
     pub fn taught_point(
         &mut self,
         time: Real,
         name: &str,
         world_from_point: Pose,
     ) -> Result<(), LogError> {
-        let t = ns(time);
         self.points
             .insert(format!("point/{name}"), world_from_point);
-        let mut e = Entity::new(t, format!("point/{name}"));
-        e.spheres.push(Sphere {
-            pose: pose_msg(&world_from_point),
-            size: V3 {
-                x: 0.02,
-                y: 0.02,
-                z: 0.02,
-            },
-            color: POINT_COLOR,
-        });
-        self.encode(&SceneMsg {
-            deletions: Vec::new(),
-            entities: vec![e],
-        })?;
-        self.put(self.channels.scene, t)
+        self.write_static(ns(time))
     }
 
     /// Writes a `/log` line at `time` (s); `name` says who speaks (`script`, `controller`).

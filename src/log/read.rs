@@ -143,6 +143,7 @@ pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<usize
     let mut rows = 0;
     let mut cells = Vec::new();
     let mut names = Vec::new();
+    let mut joint_names: Vec<String> = Vec::new();
     let werr = |e: std::io::Error| LogError::Write {
         path: "CSV output".into(),
         message: e.to_string(),
@@ -160,7 +161,15 @@ pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<usize
         })?;
         cells.clear();
         names.clear();
-        flatten(&v, "", &mut names, &mut cells);
+        // Joint names come in the first message after a robot is attached only.
+        if let Some(a) = v.get("name").and_then(Value::as_array) {
+            joint_names = a
+                .iter()
+                .filter_map(Value::as_str)
+                .map(String::from)
+                .collect();
+        }
+        flatten(&v, "", &joint_names, &mut names, &mut cells);
         if header.is_none() {
             let mut h = vec!["time".to_string()];
             h.extend(names.iter().cloned());
@@ -188,12 +197,21 @@ pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<usize
 }
 
 /// The numbers of a JSON value as (column name, text), depth first; `timestamp` and the
-/// joint-name list are left out (time is the first column).
-fn flatten(v: &Value, prefix: &str, names: &mut Vec<String>, cells: &mut Vec<String>) {
-    let joint_names: Option<Vec<&str>> = v
-        .get("name")
-        .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(Value::as_str).collect());
+/// joint-name list are left out (time is the first column); top-level arrays as long as
+/// `joint_names` are named after the joints.
+fn flatten(
+    v: &Value,
+    prefix: &str,
+    joint_names: &[String],
+    names: &mut Vec<String>,
+    cells: &mut Vec<String>,
+) {
+    let none: &[String] = &[];
+    let jn = if prefix.is_empty() && !joint_names.is_empty() {
+        Some(joint_names)
+    } else {
+        None
+    };
     match v {
         Value::Object(map) => {
             for (k, x) in map {
@@ -205,19 +223,19 @@ fn flatten(v: &Value, prefix: &str, names: &mut Vec<String>, cells: &mut Vec<Str
                 } else {
                     format!("{prefix}.{k}")
                 };
-                match (x, &joint_names) {
+                match (x, jn) {
                     (Value::Array(a), Some(jn)) if a.len() == jn.len() => {
                         for (n, y) in jn.iter().zip(a) {
-                            flatten(y, &format!("{key}.{n}"), names, cells);
+                            flatten(y, &format!("{key}.{n}"), none, names, cells);
                         }
                     }
-                    _ => flatten(x, &key, names, cells),
+                    _ => flatten(x, &key, none, names, cells),
                 }
             }
         }
         Value::Array(a) => {
             for (i, x) in a.iter().enumerate() {
-                flatten(x, &format!("{prefix}.{i}"), names, cells);
+                flatten(x, &format!("{prefix}.{i}"), none, names, cells);
             }
         }
         Value::Number(n) => {

@@ -26,10 +26,11 @@ pub fn frame_transforms() -> String {
     )
 }
 
-/// `foxglove.SceneUpdate` with the primitives used here: cylinders, spheres and lines.
+/// `foxglove.SceneUpdate` with the primitives used here: cubes, cylinders, spheres, lines
+/// and triangle lists.
 pub fn scene_update() -> String {
     fill(
-        r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array","items":{"type":"object","properties":{"timestamp":$TIME,"type":{"type":"integer"},"id":{"type":"string"}}}},"entities":{"type":"array","items":{"title":"foxglove.SceneEntity","type":"object","properties":{"timestamp":$TIME,"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":$TIME,"frame_locked":{"type":"boolean"},"cylinders":{"type":"array","items":{"type":"object","properties":{"pose":$POSE,"size":$VEC3,"bottom_scale":{"type":"number"},"top_scale":{"type":"number"},"color":$COLOR}}},"spheres":{"type":"array","items":{"type":"object","properties":{"pose":$POSE,"size":$VEC3,"color":$COLOR}}},"lines":{"type":"array","items":{"type":"object","properties":{"type":{"type":"integer"},"pose":$POSE,"thickness":{"type":"number"},"scale_invariant":{"type":"boolean"},"points":{"type":"array","items":$VEC3},"color":$COLOR}}}}}}}}"#,
+        r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array","items":{"type":"object","properties":{"timestamp":$TIME,"type":{"type":"integer","description":"0 matching id, 1 all"},"id":{"type":"string"}}}},"entities":{"type":"array","items":{"title":"foxglove.SceneEntity","type":"object","properties":{"timestamp":$TIME,"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":$TIME,"frame_locked":{"type":"boolean"},"cubes":{"type":"array","items":{"type":"object","properties":{"pose":$POSE,"size":$VEC3,"color":$COLOR}}},"cylinders":{"type":"array","items":{"type":"object","properties":{"pose":$POSE,"size":$VEC3,"bottom_scale":{"type":"number"},"top_scale":{"type":"number"},"color":$COLOR}}},"spheres":{"type":"array","items":{"type":"object","properties":{"pose":$POSE,"size":$VEC3,"color":$COLOR}}},"lines":{"type":"array","items":{"type":"object","properties":{"type":{"type":"integer"},"pose":$POSE,"thickness":{"type":"number"},"scale_invariant":{"type":"boolean"},"points":{"type":"array","items":$VEC3},"color":$COLOR}}},"triangles":{"type":"array","items":{"type":"object","properties":{"pose":$POSE,"points":{"type":"array","items":$VEC3},"color":$COLOR,"indices":{"type":"array","items":{"type":"integer","minimum":0}}}}}}}}}}"#,
     )
 }
 
@@ -43,7 +44,7 @@ pub fn log() -> String {
 /// `robosim.JointState`: one value per joint, in the robot file's joint order.
 pub fn joint_state() -> String {
     fill(
-        r#"{"title":"robosim.JointState","type":"object","properties":{"timestamp":$TIME,"name":{"type":"array","items":{"type":"string"}},"position":{"type":"array","items":{"type":"number"},"description":"rad or m"},"velocity":{"type":"array","items":{"type":"number"},"description":"rad/s or m/s"},"acceleration":{"type":"array","items":{"type":"number"},"description":"rad/s² or m/s²"}}}"#,
+        r#"{"title":"robosim.JointState","type":"object","properties":{"timestamp":$TIME,"name":{"type":"array","items":{"type":"string"},"description":"joint names, in the first message after the robot is attached (and not repeated)"},"position":{"type":"array","items":{"type":"number"},"description":"rad or m"},"velocity":{"type":"array","items":{"type":"number"},"description":"rad/s or m/s"},"acceleration":{"type":"array","items":{"type":"number"},"description":"rad/s² or m/s²"}}}"#,
     )
 }
 
