@@ -101,6 +101,7 @@ fn a_recording_reads_back_with_schemas_counts_times_and_fk() {
             ("/joint_states", "robosim.JointState"),
             ("/log", "foxglove.Log"),
             ("/scene", "foxglove.SceneUpdate"),
+            ("/scene/static", "foxglove.SceneUpdate"),
             ("/tcp", "robosim.TcpState"),
             ("/tf", "foxglove.FrameTransforms"),
         ])
@@ -121,10 +122,12 @@ fn a_recording_reads_back_with_schemas_counts_times_and_fk() {
         .iter()
         .map(|e| e["id"].as_str().unwrap())
         .collect();
-    assert_eq!(ids.len(), 10, "{ids:?}");
+    // Nine chain frames (base, six joints, flange, tcp) span eight links, one entity each
+    // in the frame it starts from; then the point.
+    assert_eq!(ids.len(), 9, "{ids:?}");
     assert_eq!(ids[0], "robot/base");
-    assert_eq!(ids[8], "robot/flange");
-    assert_eq!(ids[9], "point/work");
+    assert_eq!(ids[7], "robot/flange");
+    assert_eq!(ids[8], "point/work");
     assert_eq!(
         snapshot.3["deletions"][0]["type"], 1,
         "a snapshot replaces all"
@@ -159,7 +162,10 @@ fn a_recording_reads_back_with_schemas_counts_times_and_fk() {
             .abs()
             .max((p["y"].as_f64().unwrap() - t.y).abs())
             .max((p["z"].as_f64().unwrap() - t.z).abs());
-        assert!(d < 1e-9, "tcp at {} ns differs from FK by {d}", m.2);
+        // Numbers are written to 6 decimals: each joint is off by ≤ 0.5 µrad, which moves
+        // the TCP by ≤ 0.5 µm per metre of lever (the UR5 reaches < 1 m), and the logged
+        // position itself by ≤ 0.5 µm: ≤ 6 × 0.5 + 0.5 = 3.5 µm. One cycle's motion is mm.
+        assert!(d < 3.5e-6, "tcp at {} ns differs from FK by {d}", m.2);
         checked += 1;
     }
     assert_eq!(checked, cycles / 2);
