@@ -316,3 +316,333 @@ fn a_mesh_obstacle_is_checked_like_a_primitive() {
     let hit = c.check(&m, &mut w, &[0.0], &m.tool, 0.0).unwrap();
     assert!(hit.is_some(), "the capsule crosses the mesh's bottom face");
 }
+
+/// [`one_link`] (1 m link along x, capsule radius 100 mm) with more TOML appended:
+/// `[[collision.shape]]` and `[[tool.shape]]` tables.
+fn one_link_with(extra: &str) -> RobotModel {
+    let text = format!(
+        "[robot]\nname = \"one\"\nunits = {{ length = \"mm\", angle = \"deg\" }}\n\
+         [[joint]]\nname = \"arm\"\nmotion = \"Rz\"\ntr = [1000, 0, 0]\nr = [0, 0, 0]\n\
+         limits = [-180, 180]\nmax_velocity = 180\nmax_acceleration = 1800\n\
+         [configurations]\nzero = [0]\n[collision]\nlink_radius = [100]\n{extra}"
+    );
+    parse_robot(&text, "one.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn sphere_at(name: &str, r: Real, x: Real, y: Real, z: Real) -> Object {
+    object(name, ShapeSpec::Sphere { radius: r }, translation(x, y, z))
+}
+
+#[test]
+fn a_box_link_replaces_the_capsule_and_matches_hand_geometry() {
+    // The link is a box 1000 × 200 × 100 mm centred at (500, 0, 0) mm in the link frame, given
+    // as 200 × 1000 × 100 turned by Rz(90°): at q = 0 it spans x ∈ [0, 1], y ∈ [−0.1, 0.1],
+    // z ∈ [−0.05, 0.05]. A sphere (r 0.2) at (0.5, 0, 0.5): distance 0.5 − 0.05 − 0.2 = 0.25
+    // between (0.5, 0, 0.05) and (0.5, 0, 0.3). (The replaced capsule, radius 0.1, would give
+    // 0.2.)
+    let m = one_link_with(
+        "[[collision.shape]]\nlink = \"arm\"\nshape = \"box\"\nsize = [200, 1000, 100]\n\
+         tr = [500, 0, 0]\nr = [0, 0, 90]\n",
+    );
+    let mut w = World::new();
+    w.add(sphere_at("ball", 0.2, 0.5, 0.0, 0.5)).unwrap();
+    let mut c = Checker::new(&m);
+    assert_eq!(c.shapes().len(), 1, "the box replaces the capsule");
+    assert!(!c.shapes()[0].generated);
+    let cl = c.clearance(&m, &mut w, &[0.0], &m.tool).unwrap().unwrap();
+    assert!((cl.distance - 0.25).abs() < 1e-9, "{cl:?}");
+    assert_eq!(cl.a, Body::Link("arm".into()));
+    assert!(
+        (cl.point_a - Vec3::new(0.5, 0.0, 0.05)).norm() < 1e-9,
+        "{cl:?}"
+    );
+    assert!(
+        (cl.point_b - Vec3::new(0.5, 0.0, 0.3)).norm() < 1e-9,
+        "{cl:?}"
+    );
+    // At q = 90° the box spans x ∈ [−0.1, 0.1], y ∈ [0, 1]: its point nearest the sphere's
+    // centre is (0.1, 0, 0.05), at √(0.4² + 0.45²) = √0.3625: distance √0.3625 − 0.2.
+    let q90 = [std::f64::consts::FRAC_PI_2];
+    let cl = c.clearance(&m, &mut w, &q90, &m.tool).unwrap().unwrap();
+    assert!(
+        (cl.distance - (0.3625f64.sqrt() - 0.2)).abs() < 1e-9,
+        "{cl:?}"
+    );
+    // Lowered to z = 0.2 the sphere reaches 0.05 − 0.2 + 0.2 = 0.05 into the box at q = 0.
+    w.move_object("ball", translation(0.5, 0.0, 0.2)).unwrap();
+    let hit = c.check(&m, &mut w, &[0.0], &m.tool, 0.0).unwrap().unwrap();
+    assert!((hit.distance + 0.05).abs() < 1e-9, "{hit:?}");
+    assert!(c.any_contact_brute_force(&w, 0.0));
+}
+
+#[test]
+fn mesh_link_shapes_from_stl_and_obj_match_hand_geometry() {
+    // tests/fixtures/mesh_link.toml: a 0.2 m cube (STL) centred at (0.5, 0, 0) and a 0.1 m
+    // cube (OBJ, in mm × 100) at (0.9, 0, 0), in the link frame.
+    let path = crate::util::repo_path("tests/fixtures/mesh_link.toml");
+    let m = robosim::model::load_robot(&path).unwrap_or_else(|e| panic!("{e}"));
+    let mut c = Checker::new(&m);
+    assert_eq!(c.shapes().len(), 2);
+    let mut w = World::new();
+    // Sphere r 0.2 at (0.5, 0, 0.5): the STL cube's top (z = 0.1) is 0.5 − 0.1 − 0.2 = 0.2
+    // away; the OBJ cube's nearest point (0.85, 0, 0.05) is √(0.35² + 0.45²) − 0.2 ≈ 0.37.
+    w.add(sphere_at("ball", 0.2, 0.5, 0.0, 0.5)).unwrap();
+    let cl = c.clearance(&m, &mut w, &[0.0], &m.tool).unwrap().unwrap();
+    assert!((cl.distance - 0.2).abs() < 1e-9, "{cl:?}");
+    assert!(
+        (cl.point_a - Vec3::new(0.5, 0.0, 0.1)).norm() < 1e-9,
+        "{cl:?}"
+    );
+    // Over the OBJ cube, sphere at (0.9, 0, 0.3): its top (z = 0.05) is 0.3 − 0.05 − 0.2 =
+    // 0.05 away; the STL cube's corner edge (0.6, 0, 0.1) is √(0.3² + 0.2²) − 0.2 ≈ 0.16.
+    w.move_object("ball", translation(0.9, 0.0, 0.3)).unwrap();
+    let cl = c.clearance(&m, &mut w, &[0.0], &m.tool).unwrap().unwrap();
+    assert!((cl.distance - 0.05).abs() < 1e-9, "{cl:?}");
+    assert!(
+        (cl.point_a - Vec3::new(0.9, 0.0, 0.05)).norm() < 1e-9,
+        "{cl:?}"
+    );
+    // Lowered to z = 0.2 the sphere dips 0.05 into the OBJ cube's top face: a collision.
+    w.move_object("ball", translation(0.9, 0.0, 0.2)).unwrap();
+    let hit = c.check(&m, &mut w, &[0.0], &m.tool, 0.0).unwrap().unwrap();
+    assert_eq!(hit.a, Body::Link("arm".into()));
+    assert!(hit.distance < 0.0, "{hit:?}");
+    // Turned by 90° the link (and its cubes) swing to +y: nothing near the sphere.
+    let q90 = [std::f64::consts::FRAC_PI_2];
+    assert!(c.check(&m, &mut w, &q90, &m.tool, 0.0).unwrap().is_none());
+}
+
+/// The tool of [`one_link_with`]: a box 300 × 50 × 50 mm from the flange (x = 1 m at q = 0)
+/// along the flange's x axis, so at q = 0 it spans x ∈ [1.0, 1.3], |y|, |z| ≤ 0.025.
+const TOOL_BOX: &str = "[[tool.shape]]\nshape = \"box\"\nsize = [300, 50, 50]\ntr = [150, 0, 0]\n";
+
+#[test]
+fn tool_geometry_hits_what_the_bare_flange_misses() {
+    // A sphere (r 0.05) at (1.2, 0, 0): the bare link's capsule ends at x = 1.1, so it is
+    // 1.2 − 1.1 − 0.05 = 0.05 away; the tool box contains its centre.
+    let bare = one_link(100.0);
+    let tooled = one_link_with(TOOL_BOX);
+    let mut w = World::new();
+    w.add(sphere_at("ball", 0.05, 1.2, 0.0, 0.0)).unwrap();
+    let mut c = Checker::new(&bare);
+    assert!(c
+        .check(&bare, &mut w, &[0.0], &bare.tool, 0.0)
+        .unwrap()
+        .is_none());
+    let cl = c
+        .clearance(&bare, &mut w, &[0.0], &bare.tool)
+        .unwrap()
+        .unwrap();
+    assert!((cl.distance - 0.05).abs() < 1e-9, "{cl:?}");
+    let mut c = Checker::new(&tooled);
+    let hit = c
+        .check(&tooled, &mut w, &[0.0], &tooled.tool, 0.0)
+        .unwrap()
+        .unwrap();
+    assert_eq!(hit.a, Body::Tool, "{hit:?}");
+    assert_eq!(hit.b, Body::Object("ball".into()));
+    // Moved out to (1.5, 0, 0): the tool's end face (x = 1.3) is 1.5 − 1.3 − 0.05 = 0.15 away
+    // (the capsule 0.35), so the clearance names the tool.
+    w.move_object("ball", translation(1.5, 0.0, 0.0)).unwrap();
+    let cl = c
+        .clearance(&tooled, &mut w, &[0.0], &tooled.tool)
+        .unwrap()
+        .unwrap();
+    assert!((cl.distance - 0.15).abs() < 1e-9, "{cl:?}");
+    assert_eq!(cl.a, Body::Tool);
+    assert!(
+        (cl.point_a - Vec3::new(1.3, 0.0, 0.0)).norm() < 1e-9,
+        "{cl:?}"
+    );
+
+    // A swing from −30° to 30° through the sphere at (1.2, 0, 0): the bare arm passes, the
+    // tool hits, and the controller's error names it.
+    w.move_object("ball", translation(1.2, 0.0, 0.0)).unwrap();
+    let start = Target::Joints(vec![-30f64.to_radians()]);
+    let goal = Target::Joints(vec![30f64.to_radians()]);
+    let mut free = Controller::new(bare);
+    free.move_ptp(&start, &MoveOptions::default()).unwrap();
+    free.set_world(Some(w.clone())).unwrap();
+    free.move_ptp(&goal, &MoveOptions::default()).unwrap();
+    let mut ctl = Controller::new(tooled);
+    ctl.move_ptp(&start, &MoveOptions::default()).unwrap();
+    ctl.set_world(Some(w)).unwrap();
+    let e = ctl.move_ptp(&goal, &MoveOptions::default()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("move_ptp: collision between tool and object ball"),
+        "{e}"
+    );
+    // Stopped before the sphere: the tool's side (|y| ≤ 0.025) has not reached it.
+    assert!(ctl.joints()[0] < 0.0, "{e}");
+}
+
+#[test]
+fn tool_shapes_can_be_set_at_run_time() {
+    // The same box as TOOL_BOX, set through the controller on the bare robot.
+    let bare = one_link(100.0);
+    let mut w = World::new();
+    w.add(sphere_at("ball", 0.05, 1.2, 0.0, 0.0)).unwrap();
+    let mut ctl = Controller::new(bare);
+    ctl.set_world(Some(w)).unwrap();
+    let shape = robosim::model::PlacedGeometry {
+        frame_from_shape: translation(0.15, 0.0, 0.0),
+        geometry: robosim::model::Geometry::Box {
+            size: Vec3::new(0.3, 0.05, 0.05),
+        },
+    };
+    ctl.set_tool_shapes(std::slice::from_ref(&shape)).unwrap();
+    let cl = ctl.clearance().unwrap().unwrap();
+    assert_eq!(cl.a, Body::Tool);
+    assert!(cl.distance < 0.0, "{cl:?}");
+    // A negative size is refused and the previous tool is kept.
+    let bad = robosim::model::PlacedGeometry {
+        geometry: robosim::model::Geometry::Sphere { radius: -0.1 },
+        ..shape
+    };
+    let e = ctl.set_tool_shapes(&[bad]).unwrap_err().to_string();
+    assert!(e.contains("sphere") && e.contains("-0.1"), "{e}");
+    assert_eq!(ctl.checker().shapes().len(), 2);
+    ctl.set_tool_shapes(&[]).unwrap();
+    let cl = ctl.clearance().unwrap().unwrap();
+    assert!((cl.distance - 0.05).abs() < 1e-9, "{cl:?}");
+}
+
+/// Three revolute joints (Rz) with 0.5 m links along x (capsules of radius 20 mm; links 1
+/// and 3 may touch) and a tool: a bar 40 × 600 × 40 mm from the flange along the flange's y.
+fn planar_3r_with_bar() -> RobotModel {
+    let joint = |n: &str| {
+        format!(
+            "[[joint]]\nname = \"{n}\"\nmotion = \"Rz\"\ntr = [500, 0, 0]\nlimits = [-180, 180]\n\
+             max_velocity = 180\nmax_acceleration = 1800\n"
+        )
+    };
+    let text = format!(
+        "[robot]\nname = \"three\"\nunits = {{ length = \"mm\", angle = \"deg\" }}\n{}{}{}\
+         [[tool.shape]]\nshape = \"box\"\nsize = [40, 600, 40]\ntr = [0, 300, 0]\n\
+         [collision]\nlink_radius = [20, 20, 20]\nallowed_pairs = [[\"j1\", \"j3\"]]\n",
+        joint("j1"),
+        joint("j2"),
+        joint("j3")
+    );
+    parse_robot(&text, "three.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn the_tool_collides_with_its_own_arm_when_folded() {
+    let m = planar_3r_with_bar();
+    let mut w = World::new();
+    let mut c = Checker::new(&m);
+    // Tool (body 3) against links 1 and 2 only: not against link 3, which carries it.
+    assert_eq!(c.self_pairs(), &[(0, 3), (1, 3)]);
+    // Stretched out (q = 0) the bar runs from the flange (1.5, 0) towards +y and overlaps
+    // only the end cap of link 3: no contact.
+    assert!(c
+        .check(&m, &mut w, &[0.0; 3], &m.tool, 0.0)
+        .unwrap()
+        .is_none());
+    // Folded at q = (0, 90°, 90°): link 2 runs (0.5, 0) → (0.5, 0.5), link 3 (0.5, 0.5) →
+    // (0, 0.5), and the flange is turned by 180°, so the bar hangs from (0, 0.5) down to
+    // (0, −0.1), |x|, |z| ≤ 0.02, across the start of link 1 (radius 0.02 around
+    // (0..0.5, 0, 0)). Pushing the bar out along ±z or −x takes 0.04: penetration 0.04.
+    let folded = [0.0, 90f64.to_radians(), 90f64.to_radians()];
+    let hit = c.check(&m, &mut w, &folded, &m.tool, 0.0).unwrap().unwrap();
+    assert_eq!(
+        (hit.a.clone(), hit.b.clone()),
+        (Body::Link("j1".into()), Body::Tool)
+    );
+    assert!((hit.distance + 0.04).abs() < 1e-6, "{hit:?}");
+    // Without the bar the folded arm is free (links 1 and 3 are allowed to touch).
+    let mut bare = m.clone();
+    bare.collision.tool_shapes.clear();
+    let mut cb = Checker::new(&bare);
+    assert!(cb
+        .check(&bare, &mut w, &folded, &bare.tool, 0.0)
+        .unwrap()
+        .is_none());
+}
+
+#[test]
+fn a_grasped_object_is_not_checked_against_the_tool() {
+    // A 0.1 m cube overlapping the bar's end, grasped: no contact with the tool; the
+    // same cube as a free obstacle collides with it.
+    let m = planar_3r_with_bar();
+    let mut ctl = Controller::new(m);
+    let cube = object(
+        "part",
+        ShapeSpec::Box {
+            size: Vec3::new(0.1, 0.1, 0.1),
+        },
+        translation(1.5, 0.6, 0.0),
+    );
+    let mut w = World::new();
+    w.add(cube).unwrap();
+    ctl.set_world(Some(w)).unwrap();
+    let cl = ctl.clearance().unwrap().unwrap();
+    assert_eq!(
+        (cl.a.clone(), cl.b.clone()),
+        (Body::Tool, Body::Object("part".into()))
+    );
+    assert!(cl.distance < 0.0);
+    ctl.attach("part").unwrap();
+    // Now the grasped cube's overlap with the bar no longer counts: the nearest pair is the
+    // bar (x ≥ 1.48 at q = 0) and the end of link j2 at (1.0, 0), 1.48 − 1.0 − 0.02 = 0.46
+    // apart (the cube, nearest point (1.45, 0.55), is √(0.45² + 0.55²) − 0.02 ≈ 0.69 from it).
+    let cl = ctl.clearance().unwrap().unwrap();
+    assert_eq!(
+        (cl.a.clone(), cl.b.clone()),
+        (Body::Link("j2".into()), Body::Tool),
+        "{cl:?}"
+    );
+    assert!((cl.distance - 0.46).abs() < 1e-9, "{cl:?}");
+    // A move with the part in hand is free of contacts.
+    ctl.move_ptp(
+        &Target::Joints(vec![0.1, 0.0, 0.0]),
+        &MoveOptions::default(),
+    )
+    .unwrap();
+}
+
+#[test]
+fn shape_errors_name_line_and_column() {
+    let err = |extra: &str| {
+        let text = format!(
+            "[robot]\nname = \"one\"\nunits = {{ length = \"mm\", angle = \"deg\" }}\n\
+             [[joint]]\nname = \"arm\"\nmotion = \"Rz\"\ntr = [1000, 0, 0]\n\
+             limits = [-180, 180]\nmax_velocity = 180\nmax_acceleration = 1800\n{extra}"
+        );
+        let dir = crate::util::repo_path("tests/fixtures");
+        robosim::model::parse_robot_in(&text, "one.toml", Some(&dir))
+            .unwrap_err()
+            .to_string()
+    };
+    // Line 11 is the first line of `extra`.
+    let e = err("[[collision.shape]]\nlink = \"elbow\"\nshape = \"sphere\"\nradius = 10\n");
+    assert!(
+        e.starts_with("one.toml:12:8: unknown link \"elbow\": expected a joint name (arm)"),
+        "{e}"
+    );
+    let e = err("[[collision.shape]]\nlink = \"arm\"\nshape = \"box\"\nsize = [10, -5, 10]\n");
+    assert_eq!(
+        e,
+        "one.toml:14:8: box size must be three positive numbers, got -5"
+    );
+    let e = err("[[tool.shape]]\nshape = \"sphere\"\nradius = -3\n");
+    assert_eq!(
+        e,
+        "one.toml:13:10: sphere radius must be a positive number, got -3"
+    );
+    let e = err("[[collision.shape]]\nlink = \"arm\"\nshape = \"mesh\"\nfile = \"no_such.stl\"\n");
+    assert!(e.starts_with("one.toml:14:8: cannot read mesh "), "{e}");
+    assert!(e.contains("no_such.stl"), "{e}");
+    let e = err("[[collision.shape]]\nlink = \"arm\"\nshape = \"sphere\"\nsize = [1, 2, 3]\n");
+    assert!(
+        e.starts_with("one.toml:14:8: key `size` does not belong to a sphere"),
+        "{e}"
+    );
+    let e = err("[[tool.shape]]\nshape = \"cone\"\n");
+    assert!(
+        e.starts_with("one.toml:12:9: unknown shape \"cone\""),
+        "{e}"
+    );
+}

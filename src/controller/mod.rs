@@ -365,6 +365,23 @@ impl Controller {
         Ok(())
     }
 
+    /// Replaces the tool's collision shapes (poses in the flange frame; empty: none). The
+    /// TCP set by [`Controller::set_tool`] is independent of them. Completes a pending blended
+    /// move first.
+    pub fn set_tool_shapes(
+        &mut self,
+        shapes: &[crate::model::PlacedGeometry],
+    ) -> Result<(), ControllerError> {
+        self.flush()?;
+        self.checker.set_tool_shapes(&self.model, shapes)?;
+        Ok(())
+    }
+
+    /// The collision checker: the robot's link and tool shapes ([`Checker::shapes`]).
+    pub fn checker(&self) -> &Checker {
+        &self.checker
+    }
+
     /// The active base (user) frame: its pose in the world. Cartesian targets are given in it.
     pub fn base(&self) -> Pose {
         self.base

@@ -25,12 +25,29 @@
 //! [tool]                       # optional row flange → TCP
 //! tr = [0, 0, 0]
 //!
+//! [[tool.shape]]               # optional tool geometry, pose in the flange frame
+//! shape = "box"                # box | sphere | cylinder | capsule | mesh
+//! size = [60, 60, 100]
+//! tr = [0, 0, 50]
+//!
+//! [collision]                  # optional
+//! link_radius = [50, 40]       # generated capsule radius per link
+//! allowed_pairs = [["j1", "tool"]]
+//!
+//! [[collision.shape]]          # explicit geometry replacing link j2's capsule
+//! link = "j2"                  # pose in the link frame (after the joint's motion)
+//! shape = "mesh"
+//! file = "meshes/j2.stl"       # relative to the robot file
+//! unit = "mm"                  # the mesh file's length unit (default: the file's); scale = 1
+//!
 //! [configurations]             # named joint vectors in the file's units
 //! zero = [0, 0]
 //! ```
 
 use super::dh::{self, DhConvention, DhRow};
-use super::{row_transform, CollisionSpec, Joint, Motion, Range, RobotModel};
+use super::{
+    row_transform, CollisionSpec, Geometry, Joint, Motion, PlacedGeometry, Range, RobotModel,
+};
 use crate::math::{Pose, Real, Vec3};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -58,14 +75,26 @@ pub fn load_robot(path: &Path) -> Result<RobotModel, ModelError> {
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
-    let mut model = parse_robot(&text, &path.display().to_string())?;
+    let mut model = parse_robot_in(&text, &path.display().to_string(), path.parent())?;
     model.path = Some(path.to_path_buf());
     Ok(model)
 }
 
-/// Parses a robot file's text; `origin` names it in error messages.
+/// Parses a robot file's text; `origin` names it in error messages. Mesh files cannot be
+/// resolved without a directory: use [`parse_robot_in`] (or [`load_robot`]) for robots with
+/// mesh shapes.
 pub fn parse_robot(text: &str, origin: &str) -> Result<RobotModel, ModelError> {
-    let ctx = Ctx { text, origin };
+    parse_robot_in(text, origin, None)
+}
+
+/// Parses a robot file's text; mesh `file`s are relative to `dir` (the robot file's
+/// directory); without one, a mesh shape is an error.
+pub fn parse_robot_in(
+    text: &str,
+    origin: &str,
+    dir: Option<&Path>,
+) -> Result<RobotModel, ModelError> {
+    let ctx = Ctx { text, origin, dir };
     let raw: RawFile = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
         ctx.err(span, e.message().trim_end_matches('\n'))
@@ -81,7 +110,7 @@ struct RawFile {
     #[serde(default)]
     joint: Vec<Spanned<RawJoint>>,
     flange: Option<Spanned<RawDhFixed>>,
-    tool: Option<RawRow>,
+    tool: Option<RawTool>,
     #[serde(default)]
     configurations: BTreeMap<String, Spanned<Vec<Spanned<Real>>>>,
     collision: Option<Spanned<RawCollision>>,
@@ -94,6 +123,34 @@ struct RawCollision {
     link_radius: Option<Spanned<Vec<Real>>>,
     #[serde(default)]
     allowed_pairs: Vec<Spanned<[String; 2]>>,
+    #[serde(default)]
+    shape: Vec<Spanned<RawShape>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTool {
+    tr: Option<Spanned<[Real; 3]>>,
+    r: Option<Spanned<[Real; 3]>>,
+    #[serde(default)]
+    shape: Vec<Spanned<RawShape>>,
+}
+
+/// One explicit shape of a link (`[[collision.shape]]`) or of the tool (`[[tool.shape]]`).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawShape {
+    link: Option<Spanned<String>>,
+    frame: Option<Spanned<String>>,
+    shape: Spanned<String>,
+    size: Option<Spanned<[Real; 3]>>,
+    radius: Option<Spanned<Real>>,
+    height: Option<Spanned<Real>>,
+    file: Option<Spanned<String>>,
+    unit: Option<Spanned<String>>,
+    scale: Option<Spanned<Real>>,
+    tr: Option<Spanned<[Real; 3]>>,
+    r: Option<Spanned<[Real; 3]>>,
 }
 
 #[derive(Deserialize)]
@@ -171,6 +228,7 @@ struct Units {
 struct Ctx<'a> {
     text: &'a str,
     origin: &'a str,
+    dir: Option<&'a Path>,
 }
 
 impl Ctx<'_> {
@@ -322,7 +380,10 @@ impl Ctx<'_> {
             ));
         }
         let tool = match &raw.tool {
-            Some(row) => self.row(row, &units, "tool")?,
+            Some(t) => {
+                let (tr, r) = self.tr_r(t.tr.as_ref(), t.r.as_ref(), &units)?;
+                row_transform(tr, r)
+            }
             None => Pose::identity(),
         };
 
@@ -368,10 +429,31 @@ impl Ctx<'_> {
             configurations.push((cname.clone(), q));
         }
 
-        let collision = match &raw.collision {
+        let mut collision = match &raw.collision {
             None => CollisionSpec::default(),
             Some(c) => self.collision(c.get_ref(), &joints, &units)?,
         };
+        for s in raw.tool.iter().flat_map(|t| &t.shape) {
+            let sh = s.get_ref();
+            if let Some(l) = &sh.link {
+                return Err(self.err(
+                    l.span(),
+                    "a [[tool.shape]] belongs to the tool: `link` goes in [[collision.shape]]",
+                ));
+            }
+            let mut placed = self.shape(s, &units)?;
+            match sh.frame.as_ref().map(|f| (f, f.get_ref().as_str())) {
+                None | Some((_, "flange")) => {}
+                Some((_, "tcp")) => placed.frame_from_shape = tool * placed.frame_from_shape,
+                Some((f, other)) => {
+                    return Err(self.err(
+                        f.span(),
+                        format!("unknown tool shape frame {other:?}: expected \"flange\" (default) or \"tcp\""),
+                    ))
+                }
+            }
+            collision.tool_shapes.push(placed);
+        }
         Ok(RobotModel {
             collision,
             name,
@@ -415,11 +497,12 @@ impl Ctx<'_> {
         for pair in &c.allowed_pairs {
             let [a, b] = pair.get_ref();
             let index = |n: &str| {
-                joints.iter().position(|j| j.name == n).ok_or_else(|| {
+                let tool = (n == "tool").then_some(CollisionSpec::tool_index(joints.len()));
+                joints.iter().position(|j| j.name == n).or(tool).ok_or_else(|| {
                     self.err(
                         pair.span(),
                         format!(
-                            "allowed_pairs names unknown link {n:?}: expected joint names ({})",
+                            "allowed_pairs names unknown link {n:?}: expected joint names or \"tool\" ({})",
                             joints
                                 .iter()
                                 .map(|j| j.name.as_str())
@@ -432,7 +515,191 @@ impl Ctx<'_> {
             let (i, j) = (index(a)?, index(b)?);
             spec.allowed_pairs.push((i.min(j), i.max(j)));
         }
+        for s in &c.shape {
+            let sh = s.get_ref();
+            let Some(link) = &sh.link else {
+                return Err(self.err(
+                    s.span(),
+                    "a [[collision.shape]] needs `link = \"joint name\"` (tool geometry goes in [[tool.shape]])",
+                ));
+            };
+            let Some(i) = joints.iter().position(|j| j.name == *link.get_ref()) else {
+                return Err(self.err(
+                    link.span(),
+                    format!(
+                        "unknown link {:?}: expected a joint name ({}); tool geometry goes in [[tool.shape]]",
+                        link.get_ref(),
+                        joints
+                            .iter()
+                            .map(|j| j.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            };
+            if let Some(f) = &sh.frame {
+                return Err(self.err(
+                    f.span(),
+                    "a link shape's pose is always in its link frame: `frame` belongs in [[tool.shape]]",
+                ));
+            }
+            let placed = self.shape(s, units)?;
+            spec.link_shapes.resize(joints.len(), Vec::new());
+            spec.link_shapes[i].push(placed);
+        }
         Ok(spec)
+    }
+
+    /// An explicit shape: its kind, dimensions (length unit, positive), mesh file and pose
+    /// (`tr` in the length unit, `r` in the angle unit, `Trans · Rx · Ry · Rz`).
+    fn shape(&self, s: &Spanned<RawShape>, units: &Units) -> Result<PlacedGeometry, ModelError> {
+        let sh = s.get_ref();
+        let kind = sh.shape.get_ref().as_str();
+        let keys: [(&str, Option<ByteRange<usize>>); 5] = [
+            ("size", sh.size.as_ref().map(|x| x.span())),
+            ("radius", sh.radius.as_ref().map(|x| x.span())),
+            ("height", sh.height.as_ref().map(|x| x.span())),
+            ("file", sh.file.as_ref().map(|x| x.span())),
+            ("unit", sh.unit.as_ref().map(|x| x.span())),
+        ];
+        let wanted: &[&str] = match kind {
+            "box" => &["size"],
+            "sphere" => &["radius"],
+            "cylinder" | "capsule" => &["radius", "height"],
+            "mesh" => &["file", "unit"],
+            other => {
+                return Err(self.err(
+                    sh.shape.span(),
+                    format!(
+                        "unknown shape {other:?}: expected box, sphere, cylinder, capsule or mesh"
+                    ),
+                ))
+            }
+        };
+        for (k, span) in &keys {
+            if let (Some(span), false) = (span, wanted.contains(k)) {
+                return Err(self.err(
+                    span.clone(),
+                    format!(
+                        "key `{k}` does not belong to a {kind} (it takes {})",
+                        wanted.join(", ")
+                    ),
+                ));
+            }
+        }
+        if let (Some(sc), false) = (&sh.scale, kind == "mesh") {
+            return Err(self.err(
+                sc.span(),
+                format!("key `scale` does not belong to a {kind}"),
+            ));
+        }
+        let positive = |v: &Option<Spanned<Real>>, what: &str, zero_ok: bool| {
+            let Some(v) = v else {
+                return Err(self.err(
+                    sh.shape.span(),
+                    format!("a {kind} needs `{what}` (in the file's length unit)"),
+                ));
+            };
+            let x = *v.get_ref();
+            if x.is_finite() && (x > 0.0 || (zero_ok && x == 0.0)) {
+                Ok(x * units.length)
+            } else {
+                let need = if zero_ok { "non-negative" } else { "positive" };
+                Err(self.err(
+                    v.span(),
+                    format!("{kind} {what} must be a {need} number, got {x}"),
+                ))
+            }
+        };
+        let geometry = match kind {
+            "box" => {
+                let Some(size) = &sh.size else {
+                    return Err(self.err(
+                        sh.shape.span(),
+                        "a box needs `size = [x, y, z]` (full edge lengths, in the file's length unit)",
+                    ));
+                };
+                if let Some(bad) = size
+                    .get_ref()
+                    .iter()
+                    .find(|v| !(v.is_finite() && **v > 0.0))
+                {
+                    return Err(self.err(
+                        size.span(),
+                        format!("box size must be three positive numbers, got {bad}"),
+                    ));
+                }
+                Geometry::Box {
+                    size: Vec3::from(*size.get_ref()) * units.length,
+                }
+            }
+            "sphere" => Geometry::Sphere {
+                radius: positive(&sh.radius, "radius", false)?,
+            },
+            "cylinder" => Geometry::Cylinder {
+                radius: positive(&sh.radius, "radius", false)?,
+                height: positive(&sh.height, "height", false)?,
+            },
+            "capsule" => Geometry::Capsule {
+                radius: positive(&sh.radius, "radius", false)?,
+                height: positive(&sh.height, "height", true)?,
+            },
+            _ => self.mesh(sh, units)?,
+        };
+        let (t, r) = self.tr_r(sh.tr.as_ref(), sh.r.as_ref(), units)?;
+        Ok(PlacedGeometry {
+            frame_from_shape: row_transform(t, r),
+            geometry,
+        })
+    }
+
+    /// A mesh shape: the file (relative to the robot file), its length unit and scale.
+    fn mesh(&self, sh: &RawShape, units: &Units) -> Result<Geometry, ModelError> {
+        let Some(file) = &sh.file else {
+            return Err(self.err(
+                sh.shape.span(),
+                "a mesh needs `file = \"name.stl\"` (STL or OBJ, relative to the robot file)",
+            ));
+        };
+        let unit = match &sh.unit {
+            None => units.length,
+            Some(u) => match u.get_ref().as_str() {
+                "m" => 1.0,
+                "mm" => 1e-3,
+                other => {
+                    return Err(self.err(
+                        u.span(),
+                        format!("unknown mesh unit {other:?}: expected \"m\" or \"mm\""),
+                    ))
+                }
+            },
+        };
+        let scale = match &sh.scale {
+            None => 1.0,
+            Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => *s.get_ref(),
+            Some(s) => {
+                return Err(self.err(
+                    s.span(),
+                    format!("mesh scale must be a positive number, got {}", s.get_ref()),
+                ))
+            }
+        };
+        let Some(dir) = self.dir else {
+            return Err(self.err(
+                file.span(),
+                format!(
+                    "mesh {:?}: a robot given as text has no directory to find its mesh files in; load it from a file",
+                    file.get_ref()
+                ),
+            ));
+        };
+        let path = dir.join(file.get_ref());
+        let (vertices, triangles) =
+            super::mesh::load_mesh(&path, unit * scale).map_err(|m| self.err(file.span(), m))?;
+        Ok(Geometry::Mesh {
+            vertices,
+            triangles,
+        })
     }
 
     fn units(&self, u: &Spanned<RawUnits>) -> Result<Units, ModelError> {

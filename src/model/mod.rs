@@ -20,11 +20,12 @@
 
 pub mod dh;
 pub mod file;
+pub mod mesh;
 
 use crate::math::{rot_x, rot_y, rot_z, translation, Axis, Pose, Real, Vec3};
 use std::path::PathBuf;
 
-pub use file::{line_column, load_robot, parse_robot};
+pub use file::{line_column, load_robot, parse_robot, parse_robot_in};
 
 /// What a joint does to its frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -171,15 +172,84 @@ pub struct RobotModel {
     pub collision: CollisionSpec,
 }
 
-/// What a robot file says about its collision geometry (`[collision]`): one capsule radius
-/// per link (metres, link i runs from joint i's frame origin to joint i+1's, the last link to
-/// the flange) and link pairs that may touch (named by their joints).
+/// What a robot file says about its collision geometry (`[collision]` and `[[tool.shape]]`):
+/// one capsule radius per link (metres, link i runs from joint i's frame origin to joint
+/// i+1's, the last link to the flange), explicit shapes that replace a link's capsule, the
+/// tool's shapes, and body pairs that may touch.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CollisionSpec {
     /// Radius per link (m); empty: the world layer uses [`DEFAULT_LINK_RADIUS`].
     pub link_radius: Vec<Real>,
-    /// Pairs of link (joint) indices, 0-based, excluded from the self-collision check.
+    /// Pairs of body indices, 0-based and ordered (i < j), excluded from the self-collision
+    /// check: 0 … dof−1 are the links (named by their joints), [`CollisionSpec::tool_index`]
+    /// (= dof) is the tool.
     pub allowed_pairs: Vec<(usize, usize)>,
+    /// Explicit shapes per link (`[[collision.shape]]`), indexed like the joints; empty, or one
+    /// entry per joint. A link with shapes has no generated capsule; poses in the link frame
+    /// (the frame after the joint's motion, as reported by forward kinematics).
+    pub link_shapes: Vec<Vec<PlacedGeometry>>,
+    /// The tool's shapes (`[[tool.shape]]`), poses in the flange frame.
+    pub tool_shapes: Vec<PlacedGeometry>,
+}
+
+impl CollisionSpec {
+    /// Body index of the tool in [`CollisionSpec::allowed_pairs`] for a robot of `dof` joints.
+    pub fn tool_index(dof: usize) -> usize {
+        dof
+    }
+
+    /// The explicit shapes of link `i` (empty: the link keeps its generated capsule).
+    pub fn shapes_of(&self, i: usize) -> &[PlacedGeometry] {
+        self.link_shapes.get(i).map(Vec::as_slice).unwrap_or(&[])
+    }
+}
+
+/// A collision shape as plain numbers (metres), centred on its own frame. The world layer
+/// turns it into geometry; the model names no geometry library.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Full edge lengths along x, y, z.
+    Box {
+        size: Vec3,
+    },
+    Sphere {
+        radius: Real,
+    },
+    /// Along the frame's z axis.
+    Cylinder {
+        radius: Real,
+        height: Real,
+    },
+    /// Along the frame's z axis; `height` is the distance between the hemisphere centres.
+    Capsule {
+        radius: Real,
+        height: Real,
+    },
+    /// A triangle mesh, vertices in metres in the shape's frame.
+    Mesh {
+        vertices: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+impl Geometry {
+    /// `box`, `sphere`, `cylinder`, `capsule` or `mesh`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Geometry::Box { .. } => "box",
+            Geometry::Sphere { .. } => "sphere",
+            Geometry::Cylinder { .. } => "cylinder",
+            Geometry::Capsule { .. } => "capsule",
+            Geometry::Mesh { .. } => "mesh",
+        }
+    }
+}
+
+/// A shape and its pose in the frame it is attached to (a link frame or the flange).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedGeometry {
+    pub frame_from_shape: Pose,
+    pub geometry: Geometry,
 }
 
 /// Capsule radius (m) of a link when the robot file gives none.

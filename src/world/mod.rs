@@ -8,18 +8,16 @@
 //! |-------------|---------------------------------------------------------------------------|
 //! | `mod.rs`    | [`ShapeSpec`], [`Object`], the [`World`] (objects, broad phase, gripping)  |
 //! | `scene.rs`  | the scene file (TOML) with explicit units and file:line:column errors      |
-//! | `mesh.rs`   | small STL (binary and ASCII) and OBJ readers for triangle meshes           |
-//! | `check.rs`  | robot link capsules and the queries: [`Checker`] (Model/Data style)        |
+//! | `check.rs`  | robot link and tool shapes and the queries: [`Checker`] (Model/Data style) |
 //!
 //! Naming follows parry's query module: data (shapes, objects) here, queries as methods of
 //! [`Checker`], whose buffers are allocated once per robot so a check allocates nothing.
 
 mod check;
-mod mesh;
 mod scene;
 
-pub use check::{Body, Checker, Clearance, Contact, LinkGeometry};
-pub use mesh::{parse_obj, parse_stl};
+pub use crate::model::mesh::{parse_obj, parse_stl};
+pub use check::{Body, Checker, Clearance, Contact, LinkGeometry, Owner, RobotShape};
 pub use scene::{load_scene, parse_scene};
 
 use crate::math::{Pose, Real, Vec3};
@@ -80,6 +78,32 @@ pub enum ShapeSpec {
         vertices: Vec<Vec3>,
         triangles: Vec<[u32; 3]>,
     },
+}
+
+/// The robot file's plain shape description (model layer) as a world shape.
+impl From<&crate::model::Geometry> for ShapeSpec {
+    fn from(g: &crate::model::Geometry) -> ShapeSpec {
+        use crate::model::Geometry as G;
+        match g {
+            G::Box { size } => ShapeSpec::Box { size: *size },
+            G::Sphere { radius } => ShapeSpec::Sphere { radius: *radius },
+            G::Cylinder { radius, height } => ShapeSpec::Cylinder {
+                radius: *radius,
+                height: *height,
+            },
+            G::Capsule { radius, height } => ShapeSpec::Capsule {
+                radius: *radius,
+                height: *height,
+            },
+            G::Mesh {
+                vertices,
+                triangles,
+            } => ShapeSpec::Mesh {
+                vertices: vertices.clone(),
+                triangles: triangles.clone(),
+            },
+        }
+    }
 }
 
 impl ShapeSpec {

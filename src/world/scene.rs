@@ -28,8 +28,9 @@
 //!                           # coordinates in the scene's length unit
 //! ```
 
-use super::{mesh, Object, ShapeSpec, World, WorldError};
+use super::{Object, ShapeSpec, World, WorldError};
 use crate::math::{Pose, Real, Vec3};
+use crate::model::mesh;
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;

@@ -1,13 +1,15 @@
 //! The robot cell for scripts: scene files, adding, moving and removing objects, the
-//! clearance, collision mode and minimum clearance, gripping. Poses are world poses in
-//! metres; the cell belongs to the program's controller (created as for motion commands).
+//! clearance, collision mode and minimum clearance, gripping, tool geometry. Poses are world
+//! poses in metres (tool shapes: flange frame); the cell belongs to the program's controller
+//! (created as for motion commands).
 
 use super::controller::with_controller;
 use super::controller::SharedCell;
 use super::{fail, float_array, lift, num, num_vec, Fallible};
 use crate::controller::CollisionMode;
 use crate::math::{Pose, Real, Vec3};
-use crate::world::{Object, ShapeSpec};
+use crate::model::{Geometry, PlacedGeometry};
+use crate::world::{Object, Owner, ShapeSpec};
 use rhai::{Array, Dynamic, Engine, Map};
 
 fn vec3(v: &Vec3) -> Array {
@@ -27,7 +29,155 @@ fn size_of(v: &Dynamic) -> Fallible<Vec3> {
     Err(fail("size: expected [x, y, z] in metres"))
 }
 
+/// One tool shape from a script map: `#{ shape: "box", size: [x, y, z], pose: p }`,
+/// `#{ shape: "sphere", radius }`, `#{ shape: "cylinder" | "capsule", radius, height }`;
+/// `pose` (flange frame, default identity) optional; metres.
+fn tool_shape(i: usize, v: &Dynamic) -> Fallible<PlacedGeometry> {
+    let what = format!("tool shape {i}");
+    let m = v
+        .read_lock::<Map>()
+        .ok_or_else(|| fail(format!("{what}: expected a map such as #{{ shape: \"box\", size: [0.06, 0.06, 0.1], pose: pose(0.0, 0.0, 0.05) }}, got {}", super::type_label(v))))?;
+    let kind = m
+        .get("shape")
+        .and_then(|s| s.clone().into_string().ok())
+        .ok_or_else(|| {
+            fail(format!(
+                "{what}: needs `shape`: \"box\", \"sphere\", \"cylinder\" or \"capsule\""
+            ))
+        })?;
+    let keys: &[&str] = match kind.as_str() {
+        "box" => &["size"],
+        "sphere" => &["radius"],
+        "cylinder" | "capsule" => &["radius", "height"],
+        other => {
+            return Err(fail(format!(
+                "{what}: unknown shape {other:?}: expected \"box\", \"sphere\", \"cylinder\" or \"capsule\" (meshes only in robot files)"
+            )))
+        }
+    };
+    for k in m.keys() {
+        if !(k == "shape" || k == "pose" || keys.contains(&k.as_str())) {
+            return Err(fail(format!(
+                "{what}: key `{k}` does not belong to a {kind} (it takes shape, pose, {})",
+                keys.join(", ")
+            )));
+        }
+    }
+    let get = |k: &str| {
+        m.get(k)
+            .ok_or_else(|| fail(format!("{what}: a {kind} needs `{k}` (metres)")))
+            .and_then(|v| num(v, &format!("{what}.{k}")))
+    };
+    let geometry =
+        match kind.as_str() {
+            "box" => Geometry::Box {
+                size: size_of(m.get("size").ok_or_else(|| {
+                    fail(format!("{what}: a box needs `size: [x, y, z]` (metres)"))
+                })?)?,
+            },
+            "sphere" => Geometry::Sphere {
+                radius: get("radius")?,
+            },
+            "cylinder" => Geometry::Cylinder {
+                radius: get("radius")?,
+                height: get("height")?,
+            },
+            _ => Geometry::Capsule {
+                radius: get("radius")?,
+                height: get("height")?,
+            },
+        };
+    let frame_from_shape = match m.get("pose") {
+        None => Pose::identity(),
+        Some(p) => p.read_lock::<Pose>().map(|p| *p).ok_or_else(|| {
+            fail(format!(
+                "{what}: `pose` must be a Pose (in the flange frame)"
+            ))
+        })?,
+    };
+    Ok(PlacedGeometry {
+        frame_from_shape,
+        geometry,
+    })
+}
+
+/// A robot shape as a script map: `#{ body, shape, pose, generated }` plus its dimensions.
+fn shape_map(name: &str, frame_from_shape: &Pose, shape: &ShapeSpec, generated: bool) -> Map {
+    let mut m = Map::new();
+    m.insert("body".into(), Dynamic::from(name.to_string()));
+    m.insert("shape".into(), Dynamic::from(shape.kind().to_string()));
+    m.insert("pose".into(), Dynamic::from(*frame_from_shape));
+    m.insert("generated".into(), Dynamic::from(generated));
+    match shape {
+        ShapeSpec::Box { size } => {
+            m.insert("size".into(), Dynamic::from(vec3(size)));
+        }
+        ShapeSpec::Sphere { radius } => {
+            m.insert("radius".into(), Dynamic::from(*radius));
+        }
+        ShapeSpec::Cylinder { radius, height } | ShapeSpec::Capsule { radius, height } => {
+            m.insert("radius".into(), Dynamic::from(*radius));
+            m.insert("height".into(), Dynamic::from(*height));
+        }
+        ShapeSpec::Mesh {
+            vertices,
+            triangles,
+        } => {
+            m.insert(
+                "vertices".into(),
+                Dynamic::from(vertices.len() as rhai::INT),
+            );
+            m.insert(
+                "triangles".into(),
+                Dynamic::from(triangles.len() as rhai::INT),
+            );
+        }
+    }
+    m
+}
+
 pub fn register(engine: &mut Engine, cell: SharedCell) {
+    let c = cell.clone();
+    engine.register_fn("set_tool", move |p: Pose, shapes: Array| -> Fallible<()> {
+        let shapes = shapes
+            .iter()
+            .enumerate()
+            .map(|(i, v)| tool_shape(i, v))
+            .collect::<Fallible<Vec<_>>>()?;
+        with_controller!(c, |ctl| {
+            lift(ctl.set_tool_shapes(&shapes))?;
+            lift(ctl.set_tool(p))
+        })
+    });
+    let c = cell.clone();
+    engine.register_fn("robot_shapes", move || -> Fallible<Array> {
+        with_controller!(c, |ctl| Ok(ctl
+            .checker()
+            .shapes()
+            .iter()
+            .map(|s| Dynamic::from_map(shape_map(
+                &s.name,
+                &s.frame_from_shape,
+                &s.shape,
+                s.generated
+            )))
+            .collect()))
+    });
+    let c = cell.clone();
+    engine.register_fn("tool_shapes", move || -> Fallible<Array> {
+        with_controller!(c, |ctl| Ok(ctl
+            .checker()
+            .shapes()
+            .iter()
+            .filter(|s| s.owner == Owner::Tool)
+            .map(|s| Dynamic::from_map(shape_map(
+                &s.name,
+                &s.frame_from_shape,
+                &s.shape,
+                s.generated
+            )))
+            .collect()))
+    });
     let c = cell.clone();
     engine.register_fn("load_scene", move |file: &str| -> Fallible<rhai::INT> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;

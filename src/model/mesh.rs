@@ -1,11 +1,36 @@
 //! Small readers for triangle meshes: STL (binary and ASCII) and Wavefront OBJ (`v` and `f`
 //! lines; polygons are fanned into triangles, `v/vt/vn` indices and negative indices are
-//! understood). Coordinates are returned as read, scaled by `scale` (the scene's length unit).
+//! understood). Coordinates are returned as read, scaled by `scale` (the file's length unit).
+//!
+//! Plain data, no geometry library: the robot file (explicit link and tool shapes) and the
+//! world layer's scene file both read meshes through here.
 
 use crate::math::{Real, Vec3};
+use std::path::Path;
 
 /// A parsed mesh: vertices and triangles (indices into the vertices).
 pub type MeshData = (Vec<Vec3>, Vec<[u32; 3]>);
+
+/// Reads a mesh file: OBJ if the name ends in `.obj` (any case), else STL (binary or ASCII);
+/// coordinates times `scale`. The error says what is wrong, without the path (callers add
+/// it with their file:line:column).
+pub fn load_mesh(path: &Path, scale: Real) -> Result<MeshData, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot read mesh {}: {e}", path.display()))?;
+    let is_obj = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    let parsed = if is_obj {
+        parse_obj(&String::from_utf8_lossy(&bytes), scale)
+    } else {
+        parse_stl(&bytes, scale)
+    };
+    let (vertices, triangles) = parsed.map_err(|m| format!("mesh {}: {m}", path.display()))?;
+    if triangles.is_empty() {
+        return Err(format!("mesh {}: no triangles", path.display()));
+    }
+    Ok((vertices, triangles))
+}
 
 /// Reads an STL file's bytes (binary or ASCII, recognised by content).
 pub fn parse_stl(bytes: &[u8], scale: Real) -> Result<MeshData, String> {
