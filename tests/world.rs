@@ -646,3 +646,33 @@ fn shape_errors_name_line_and_column() {
         "{e}"
     );
 }
+
+#[test]
+fn a_cylinder_runs_along_its_z_axis() {
+    // A cylinder (r 0.1, height 1) centred at (0.5, 0, 0.8): along z its bottom face is at
+    // z = 0.3, 0.3 − 0.1 = 0.2 above the link's capsule (radius 0.1 around the x axis). (Laid
+    // along y it would span z ∈ [0.7, 0.9]: 0.6.)
+    let m = one_link(100.0);
+    let mut w = World::new();
+    w.add(object(
+        "post",
+        ShapeSpec::Cylinder {
+            radius: 0.1,
+            height: 1.0,
+        },
+        translation(0.5, 0.0, 0.8),
+    ))
+    .unwrap();
+    let mut c = Checker::new(&m);
+    let cl = c.clearance(&m, &mut w, &[0.0], &m.tool).unwrap().unwrap();
+    assert!((cl.distance - 0.2).abs() < 1e-9, "{cl:?}");
+    assert!((cl.point_b.z - 0.3).abs() < 1e-9, "{cl:?}");
+    // A cylinder link shape, along the link frame's z too: r 50 mm, 400 mm long, centred at
+    // (500, 0, 0) mm spans z ∈ [−0.2, 0.2]; the post's bottom at 0.3 is 0.1 above it.
+    let m = one_link_with(
+        "[[collision.shape]]\nlink = \"arm\"\nshape = \"cylinder\"\nradius = 50\nheight = 400\ntr = [500, 0, 0]\n",
+    );
+    let mut c = Checker::new(&m);
+    let cl = c.clearance(&m, &mut w, &[0.0], &m.tool).unwrap().unwrap();
+    assert!((cl.distance - 0.1).abs() < 1e-9, "{cl:?}");
+}

@@ -260,12 +260,16 @@ impl Checker {
                         p: &PlacedGeometry| {
             let shape = ShapeSpec::from(&p.geometry);
             let built = shape.build()?;
-            let frame_from_part = to_parry(&p.frame_from_shape);
+            let mut frame_from_part = to_parry(&p.frame_from_shape);
+            let corrected = shape.parry_offset();
+            if let Some(o) = &corrected {
+                frame_from_part = frame_from_part * *o;
+            }
             parts.push(Part {
                 body,
                 shape: built,
                 frame_from_part,
-                offset: p.frame_from_shape != Pose::identity(),
+                offset: corrected.is_some() || p.frame_from_shape != Pose::identity(),
             });
             shapes.push(RobotShape {
                 owner,

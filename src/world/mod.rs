@@ -167,6 +167,19 @@ impl ShapeSpec {
         })
     }
 
+    /// Pose of the parry shape in the object frame, where the two differ: parry's cylinder
+    /// runs along its own y axis, a [`ShapeSpec::Cylinder`] along z (a quarter turn about x
+    /// maps y to z).
+    pub(crate) fn parry_offset(&self) -> Option<PPose> {
+        match self {
+            ShapeSpec::Cylinder { .. } => Some(PPose::from_parts(
+                PVector::ZERO,
+                PRotation::from_rotation_x(std::f64::consts::FRAC_PI_2),
+            )),
+            _ => None,
+        }
+    }
+
     /// Radius of a sphere about the object frame's origin that contains the shape (m).
     pub fn bounding_radius(&self) -> Real {
         match self {
@@ -212,24 +225,34 @@ pub(crate) struct Placed {
     pub(crate) shape: SharedShape,
     pub(crate) pose: PPose,
     pub(crate) aabb: Aabb,
+    /// The parry shape's pose in the object frame, if not the identity.
+    offset: Option<PPose>,
 }
 
 impl Placed {
     fn new(object: Object) -> Result<Placed, WorldError> {
         let shape = object.shape.build()?;
-        let pose = to_parry(&object.world_from_object);
+        let offset = object.shape.parry_offset();
+        let mut pose = to_parry(&object.world_from_object);
+        if let Some(o) = &offset {
+            pose = pose * *o;
+        }
         let aabb = shape.compute_aabb(&pose);
         Ok(Placed {
             object,
             shape,
             pose,
             aabb,
+            offset,
         })
     }
 
     fn place(&mut self, world_from_object: Pose) {
         self.object.world_from_object = world_from_object;
         self.pose = to_parry(&world_from_object);
+        if let Some(o) = &self.offset {
+            self.pose = self.pose * *o;
+        }
         self.aabb = self.shape.compute_aabb(&self.pose);
     }
 }
