@@ -263,7 +263,7 @@ impl Checker {
             let mut frame_from_part = to_parry(&p.frame_from_shape);
             let corrected = shape.parry_offset();
             if let Some(o) = &corrected {
-                frame_from_part = frame_from_part * *o;
+                frame_from_part *= *o;
             }
             parts.push(Part {
                 body,

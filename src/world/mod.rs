@@ -235,7 +235,7 @@ impl Placed {
         let offset = object.shape.parry_offset();
         let mut pose = to_parry(&object.world_from_object);
         if let Some(o) = &offset {
-            pose = pose * *o;
+            pose *= *o;
         }
         let aabb = shape.compute_aabb(&pose);
         Ok(Placed {
@@ -251,7 +251,7 @@ impl Placed {
         self.object.world_from_object = world_from_object;
         self.pose = to_parry(&world_from_object);
         if let Some(o) = &self.offset {
-            self.pose = self.pose * *o;
+            self.pose *= *o;
         }
         self.aabb = self.shape.compute_aabb(&self.pose);
     }
