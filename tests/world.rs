@@ -676,3 +676,53 @@ fn a_cylinder_runs_along_its_z_axis() {
     let cl = c.clearance(&m, &mut w, &[0.0], &m.tool).unwrap().unwrap();
     assert!((cl.distance - 0.1).abs() < 1e-9, "{cl:?}");
 }
+
+#[test]
+fn a_lin_collision_reports_the_fraction_of_the_tcp_path() {
+    // UR5 (TCP = flange) pointing down, LIN 0.8 m along +y at x = −0.45 m, from y = −0.5 to
+    // y = 0.3: the shoulder pans through atan2 of a line passing the base, so joint-space and
+    // TCP-path fractions differ. A box whose −y face is at y = −0.26 stands in the way of the
+    // wrist_3 capsule (radius 40 mm around the flange's axis, from the flange 82.3 mm up): its
+    // side touches when the flange is at y = −0.30, a quarter of the path; the first failing
+    // check lies at most one check step (5 mm) further.
+    let m = robot("ur5");
+    let mut c = Controller::new(m);
+    let work: Vec<Real> = [0.0, -90.0, 90.0, -90.0, -90.0, 0.0]
+        .iter()
+        .map(|d: &Real| d.to_radians())
+        .collect();
+    c.move_joints(&work, &MoveOptions::default()).unwrap();
+    let start = c.tcp();
+    let z = start.translation.z;
+    let at = |x: Real, y: Real| Target::Pose {
+        pose: pose_from_parts(start.rotation, Vec3::new(x, y, z)),
+        config: None,
+    };
+    c.move_lin(&at(-0.45, -0.5), &MoveOptions::default())
+        .unwrap();
+    // The box: x ∈ [−0.5, −0.4], y ∈ [−0.26, −0.16], z from 0.1 below the flange to 0.03
+    // above it (below the wrist_2 capsule, whose bottom is 82.3 − 45 = 37.3 mm above).
+    c.world_mut()
+        .unwrap()
+        .add(object(
+            "block",
+            ShapeSpec::Box {
+                size: Vec3::new(0.1, 0.1, 0.13),
+            },
+            translation(-0.45, -0.21, z - 0.035),
+        ))
+        .unwrap();
+    let e = c
+        .move_lin(&at(-0.45, 0.3), &MoveOptions::default())
+        .unwrap_err();
+    match &e {
+        ControllerError::Collision { body_a, at, .. } => {
+            assert_eq!(body_a, "link wrist_3", "{e}");
+            assert!(
+                at.fraction >= 0.25 - 1e-9 && at.fraction < 0.25 + 0.005 / 0.8,
+                "{e}"
+            );
+        }
+        other => panic!("{other}"),
+    }
+}

@@ -614,6 +614,7 @@ impl Controller {
             })
             .sum();
         let mut done = 0.0;
+        let mut hit = None;
         for k in 0..cycles {
             let prev = if k == 0 {
                 &self.q[..]
@@ -636,26 +637,57 @@ impl Controller {
                 } else {
                     1.0
                 };
-                let e = ControllerError::Collision {
-                    command,
-                    body_a: c.a.to_string(),
-                    body_b: c.b.to_string(),
-                    distance: c.distance,
-                    min_clearance: self.min_clearance,
-                    at: PathPoint {
-                        fraction,
-                        time: (k as Real + s) * self.cycle_time,
-                    },
-                };
-                if self.collision_mode == CollisionMode::Warn {
-                    self.warnings.push(e);
-                    return None;
-                }
-                return Some((k, e));
+                hit = Some((k, s, c, fraction));
+                break;
             }
             done += step;
         }
-        None
+        let (k, s, c, joint_fraction) = hit?;
+        // LIN and CIRC: the fraction of the TCP's path (m), not of the joint-space path.
+        let fraction = if command == "move_lin" || command == "move_circ" {
+            self.tcp_path_fraction(samples, k, s)
+                .unwrap_or(joint_fraction)
+        } else {
+            joint_fraction
+        };
+        let e = ControllerError::Collision {
+            command,
+            body_a: c.a.to_string(),
+            body_b: c.b.to_string(),
+            distance: c.distance,
+            min_clearance: self.min_clearance,
+            at: PathPoint {
+                fraction,
+                time: (k as Real + s) * self.cycle_time,
+            },
+        };
+        if self.collision_mode == CollisionMode::Warn {
+            self.warnings.push(e);
+            return None;
+        }
+        Some((k, e))
+    }
+
+    /// Fraction of the TCP's path length (straight between cycles) reached at fraction `s`
+    /// of cycle `k` of `samples` (starting from the current joints); `None` when the TCP
+    /// does not move (a pure reorientation). Computed only when a collision is reported.
+    fn tcp_path_fraction(&mut self, samples: &[Real], k: usize, s: Real) -> Option<Real> {
+        let n = self.model.dof();
+        let q0 = self.q.clone();
+        let mut prev = self.world_tcp_of(&q0).ok()?.translation.vector;
+        let (mut total, mut done) = (0.0, 0.0);
+        for (i, q) in samples.chunks_exact(n).enumerate() {
+            let p = self.world_tcp_of(q).ok()?.translation.vector;
+            let d = (p - prev).norm();
+            if i < k {
+                done += d;
+            } else if i == k {
+                done += s * d;
+            }
+            total += d;
+            prev = p;
+        }
+        (total > 1e-12).then(|| done / total)
     }
 
     // ---------------------------------------------------------------- taught points
