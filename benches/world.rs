@@ -2,7 +2,8 @@
 //! 100-obstacle cell through the BVH, plus self-collision) beside a brute-force loop over all
 //! pairs in the same run (target ≤ 4 µs per check). (2) The 1-hour controller program of
 //! `benches/controller.rs` with collision checks on against the same cell (target ≥ 1000×
-//! real time).
+//! real time). (3) The full check of `robots/ur5_gripper.toml` (explicit wrist cylinder and
+//! three gripper shapes on the tool) against the same cell, for the cost of explicit shapes.
 //!
 //! Run: `cargo bench --bench world`.
 
@@ -24,6 +25,11 @@ use hour_program::WORK;
 
 fn ur5() -> RobotModel {
     load_robot(&Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ur5.toml")).expect("ur5")
+}
+
+fn ur5_gripper() -> RobotModel {
+    load_robot(&Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ur5_gripper.toml"))
+        .expect("ur5_gripper")
 }
 
 /// 100 obstacles: 60 boxes and cylinders on a ring of radius 1.1 m (just beyond the arm's
@@ -120,6 +126,21 @@ fn bench_world(c: &mut Criterion) {
                 .place(&model, &mut world, black_box(&WORK), &tool)
                 .unwrap();
             checker.any_contact_brute_force(&world, 0.0)
+        })
+    });
+    let gripper = ur5_gripper();
+    let mut gripper_checker = Checker::new(&gripper);
+    let gripper_tool = gripper.tool;
+    assert_eq!(gripper_checker.shapes().len(), 9);
+    assert!(gripper_checker
+        .check(&gripper, &mut world, &WORK, &gripper_tool, 0.0)
+        .unwrap()
+        .is_none());
+    group.bench_function("full_check_ur5_gripper_100_obstacles_bvh", |b| {
+        b.iter(|| {
+            gripper_checker
+                .check(&gripper, &mut world, black_box(&WORK), &gripper_tool, 0.0)
+                .unwrap()
         })
     });
     group.finish();
