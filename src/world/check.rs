@@ -709,7 +709,9 @@ impl Checker {
             let (pa, ga, ba) = self.placed(world, a);
             let (pb, gb, bb) = self.placed(world, b);
             let limit = bound(&best);
-            if aabb_gap(ba, bb) > limit {
+            // Separate boxes bound the distance from below; overlapping ones (gap 0) may hide
+            // any penetration depth, so they are never pruned.
+            if aabb_gap(ba, bb) > limit.max(0.0) {
                 return;
             }
             if let Some((d, (wa, wb))) = signed_distance(pa, ga, pb, gb, limit) {
@@ -852,4 +854,101 @@ fn aabb_gap(a: &Aabb, b: &Aabb) -> Real {
     let dy = (a.mins.y - b.maxs.y).max(b.mins.y - a.maxs.y).max(0.0);
     let dz = (a.mins.z - b.maxs.z).max(b.mins.z - a.maxs.z).max(0.0);
     (dx * dx + dy * dy + dz * dz).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{pose_from_parts, rot_x, rot_z};
+    use crate::model::parse_robot;
+    use crate::world::Object;
+
+    /// The smallest signed distance over every checked pair, by exhaustive loop (no BVH, no
+    /// box pruning): the yardstick for the best-first clearance.
+    fn brute_clearance(c: &Checker, w: &World) -> Real {
+        let mut best = Real::INFINITY;
+        let mut take = |p1: &PPose, g1: &dyn Shape, p2: &PPose, g2: &dyn Shape| {
+            if let Ok(Some(k)) = query::contact(p1, g1, p2, g2, 1e6) {
+                best = best.min(k.dist);
+            }
+        };
+        for (k, part) in c.parts.iter().enumerate() {
+            for b in &w.bodies {
+                take(&c.poses[k], part.shape.as_ref(), &b.pose, b.shape.as_ref());
+            }
+        }
+        for &(a, b) in &c.part_pairs {
+            take(
+                &c.poses[a],
+                c.parts[a].shape.as_ref(),
+                &c.poses[b],
+                c.parts[b].shape.as_ref(),
+            );
+        }
+        best
+    }
+
+    #[test]
+    fn best_first_clearance_equals_the_exhaustive_minimum() {
+        let m = parse_robot(
+            "[robot]\nname = \"t\"\nunits = { length = \"mm\", angle = \"deg\" }\n\
+             [[joint]]\nname = \"a\"\nmotion = \"Rz\"\ntr = [0, 0, 300]\nr = [90, 0, 0]\nlimits = [-180, 180]\nmax_velocity = 90\nmax_acceleration = 90\n\
+             [[joint]]\nname = \"b\"\nmotion = \"Rz\"\ntr = [400, 0, 0]\nlimits = [-180, 180]\nmax_velocity = 90\nmax_acceleration = 90\n\
+             [[joint]]\nname = \"c\"\nmotion = \"Rz\"\ntr = [300, 0, 0]\nlimits = [-180, 180]\nmax_velocity = 90\nmax_acceleration = 90\n\
+             [[tool.shape]]\nshape = \"box\"\nsize = [150, 40, 40]\ntr = [75, 0, 0]\n\
+             [[collision.shape]]\nlink = \"b\"\nshape = \"cylinder\"\nradius = 40\nheight = 350\ntr = [200, 0, 0]\nr = [0, 90, 0]\n",
+            "t.toml",
+        )
+        .unwrap();
+        let mut w = World::new();
+        // 40 obstacles of every primitive kind on a grid around the arm (deterministic).
+        for k in 0..40 {
+            let a = k as Real * 0.7;
+            let r = 0.35 + 0.03 * (k % 9) as Real;
+            let shape = match k % 4 {
+                0 => ShapeSpec::Box {
+                    size: Vec3::new(0.05, 0.08, 0.1),
+                },
+                1 => ShapeSpec::Sphere { radius: 0.04 },
+                2 => ShapeSpec::Cylinder {
+                    radius: 0.03,
+                    height: 0.12,
+                },
+                _ => ShapeSpec::Capsule {
+                    radius: 0.02,
+                    height: 0.1,
+                },
+            };
+            w.add(Object {
+                name: format!("o{k}"),
+                shape,
+                frame: "world".into(),
+                world_from_object: pose_from_parts(
+                    rot_z(a) * rot_x(0.3 * k as Real),
+                    Vec3::new(r * a.cos(), r * a.sin(), 0.05 * (k % 11) as Real),
+                ),
+            })
+            .unwrap();
+        }
+        let mut c = Checker::new(&m);
+        assert_eq!(c.shapes().len(), 4);
+        let mut compared = 0;
+        for k in 0..120 {
+            let t = k as Real;
+            let q = [
+                (t * 0.37).sin() * 3.0,
+                (t * 0.53).cos() * 2.5,
+                (t * 0.71).sin() * 2.8,
+            ];
+            let cl = c.clearance(&m, &mut w, &q, &m.tool).unwrap().unwrap();
+            let brute = brute_clearance(&c, &w);
+            assert!(
+                (cl.distance - brute).abs() < 1e-9,
+                "q = {q:?}: best first {} vs exhaustive {brute}",
+                cl.distance
+            );
+            compared += 1;
+        }
+        assert_eq!(compared, 120);
+    }
 }
