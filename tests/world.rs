@@ -726,3 +726,38 @@ fn a_lin_collision_reports_the_fraction_of_the_tcp_path() {
         other => panic!("{other}"),
     }
 }
+
+#[test]
+fn script_tool_shapes_are_checked_and_bad_ones_named() {
+    let opts = robosim::script::ScriptOptions::default();
+    let run = |src: &str| crate::util::run_script(src, "t.rhai", &opts).1;
+    // A key that does not belong to the shape: the error names the shape's index and key, at
+    // the call's line.
+    let e = run("use_robot(\"ur5\");\nset_tool(tool(), [#{ shape: \"sphere\", radius: 0.05, size: [1, 2, 3] }]);\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("t.rhai:2:1")
+            && e.contains("tool shape 0: key `size` does not belong to a sphere"),
+        "{e}"
+    );
+    let e = run(
+        "use_robot(\"ur5\");\nset_tool(tool(), [#{ shape: \"box\", size: [0.1, -0.1, 0.1] }]);\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("t.rhai:2:1") && e.contains("box") && e.contains("-0.1"),
+        "{e}"
+    );
+    // ur5_gripper: three tool shapes, nine checked shapes (five generated capsules, the wrist_3
+    // cylinder, the gripper); set_tool(pose) alone keeps them.
+    run(
+        "use_robot(\"ur5_gripper\");\nassert(tool_shapes().len() == 3);\n\
+         let s = robot_shapes();\nassert(s.len() == 9, `${s.len()}`);\n\
+         assert(s[5].body == \"wrist_3\" && s[5].shape == \"cylinder\" && !s[5].generated);\n\
+         assert(s[0].generated && s[0].shape == \"capsule\");\n\
+         set_tool(pose(0.0, 0.0, 0.1));\nassert(tool_shapes().len() == 3);\n",
+    )
+    .unwrap();
+}
