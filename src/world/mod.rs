@@ -8,18 +8,16 @@
 //! |-------------|---------------------------------------------------------------------------|
 //! | `mod.rs`    | [`ShapeSpec`], [`Object`], the [`World`] (objects, broad phase, gripping)  |
 //! | `scene.rs`  | the scene file (TOML) with explicit units and file:line:column errors      |
-//! | `mesh.rs`   | small STL (binary and ASCII) and OBJ readers for triangle meshes           |
-//! | `check.rs`  | robot link capsules and the queries: [`Checker`] (Model/Data style)        |
+//! | `check.rs`  | robot link and tool shapes and the queries: [`Checker`] (Model/Data style) |
 //!
 //! Naming follows parry's query module: data (shapes, objects) here, queries as methods of
 //! [`Checker`], whose buffers are allocated once per robot so a check allocates nothing.
 
 mod check;
-mod mesh;
 mod scene;
 
-pub use check::{Body, Checker, Clearance, Contact, LinkGeometry};
-pub use mesh::{parse_obj, parse_stl};
+pub use crate::model::mesh::{parse_obj, parse_stl};
+pub use check::{Body, Checker, Clearance, Contact, LinkGeometry, Owner, RobotShape};
 pub use scene::{load_scene, parse_scene};
 
 use crate::math::{Pose, Real, Vec3};
@@ -80,6 +78,32 @@ pub enum ShapeSpec {
         vertices: Vec<Vec3>,
         triangles: Vec<[u32; 3]>,
     },
+}
+
+/// The robot file's plain shape description (model layer) as a world shape.
+impl From<&crate::model::Geometry> for ShapeSpec {
+    fn from(g: &crate::model::Geometry) -> ShapeSpec {
+        use crate::model::Geometry as G;
+        match g {
+            G::Box { size } => ShapeSpec::Box { size: *size },
+            G::Sphere { radius } => ShapeSpec::Sphere { radius: *radius },
+            G::Cylinder { radius, height } => ShapeSpec::Cylinder {
+                radius: *radius,
+                height: *height,
+            },
+            G::Capsule { radius, height } => ShapeSpec::Capsule {
+                radius: *radius,
+                height: *height,
+            },
+            G::Mesh {
+                vertices,
+                triangles,
+            } => ShapeSpec::Mesh {
+                vertices: vertices.clone(),
+                triangles: triangles.clone(),
+            },
+        }
+    }
 }
 
 impl ShapeSpec {
@@ -143,6 +167,19 @@ impl ShapeSpec {
         })
     }
 
+    /// Pose of the parry shape in the object frame, where the two differ: parry's cylinder
+    /// runs along its own y axis, a [`ShapeSpec::Cylinder`] along z (a quarter turn about x
+    /// maps y to z).
+    pub(crate) fn parry_offset(&self) -> Option<PPose> {
+        match self {
+            ShapeSpec::Cylinder { .. } => Some(PPose::from_parts(
+                PVector::ZERO,
+                PRotation::from_rotation_x(std::f64::consts::FRAC_PI_2),
+            )),
+            _ => None,
+        }
+    }
+
     /// Radius of a sphere about the object frame's origin that contains the shape (m).
     pub fn bounding_radius(&self) -> Real {
         match self {
@@ -188,24 +225,34 @@ pub(crate) struct Placed {
     pub(crate) shape: SharedShape,
     pub(crate) pose: PPose,
     pub(crate) aabb: Aabb,
+    /// The parry shape's pose in the object frame, if not the identity.
+    offset: Option<PPose>,
 }
 
 impl Placed {
     fn new(object: Object) -> Result<Placed, WorldError> {
         let shape = object.shape.build()?;
-        let pose = to_parry(&object.world_from_object);
+        let offset = object.shape.parry_offset();
+        let mut pose = to_parry(&object.world_from_object);
+        if let Some(o) = &offset {
+            pose *= *o;
+        }
         let aabb = shape.compute_aabb(&pose);
         Ok(Placed {
             object,
             shape,
             pose,
             aabb,
+            offset,
         })
     }
 
     fn place(&mut self, world_from_object: Pose) {
         self.object.world_from_object = world_from_object;
         self.pose = to_parry(&world_from_object);
+        if let Some(o) = &self.offset {
+            self.pose *= *o;
+        }
         self.aabb = self.shape.compute_aabb(&self.pose);
     }
 }
