@@ -530,6 +530,8 @@ mod tests {
             qd: &zero,
             qdd: &zero,
             world_from_tcp: Pose::identity(),
+            world_from_base: Pose::identity(),
+            world: None,
         });
     }
 
