@@ -16,7 +16,7 @@
 //! as a rotor skips a sin/cos per use and an atan2/acos per root; only the joint values
 //! that are reported are turned into angles, once each.
 
-use crate::math::{Real, Vec3};
+use crate::math::{atan2, Real, Vec3};
 
 /// A rotation angle θ held as `(cos θ, sin θ)` (unit length): applying, inverting and
 /// solving for rotations needs no trigonometric call.
@@ -40,7 +40,7 @@ impl Rotor {
     /// The angle in [−π, π].
     #[inline]
     pub fn angle(self) -> Real {
-        self.s.atan2(self.c)
+        atan2(self.s, self.c)
     }
 
     /// −θ.
@@ -100,7 +100,7 @@ pub fn trig_roots(a: Real, b: Real, c: Real) -> Roots {
             }
         };
     }
-    let phi = b.atan2(a);
+    let phi = atan2(b, a);
     let ratio = c / r;
     if ratio.abs() > 1.0 + TANGENT_TOL {
         return Roots {
@@ -143,7 +143,9 @@ pub fn trig_rotors(a: Real, b: Real, c: Real) -> RotorRoots {
         rotors: [Rotor::IDENTITY; 2],
         excess,
     };
-    let r = a.hypot(b);
+    // √(a² + b²) without hypot's library call: a and b are products of lengths of a
+    // robot (metres²), far from overflow or underflow.
+    let r = (a * a + b * b).sqrt();
     if r < 1e-14 {
         // Every θ satisfies 0 = c when c = 0: a singular family; the lecture's choice θ = 0.
         return if c.abs() < 1e-12 {
@@ -268,7 +270,7 @@ impl Sp3Fixed {
             };
         }
         let sd = ((1.0 - cd) * (1.0 + cd)).sqrt();
-        let delta = sd.atan2(cd);
+        let delta = atan2(sd, cd);
         AngleRoots {
             n: 2,
             rotors: [
@@ -336,7 +338,7 @@ pub fn sp2_rotors(k1: &Vec3, k2: &Vec3, p1: &Vec3, p2: &Vec3) -> (usize, [(Rotor
 pub fn sp1(k: &Vec3, p1: &Vec3, p2: &Vec3) -> Real {
     let a = p1 - k * k.dot(p1);
     let b = p2 - k * k.dot(p2);
-    k.dot(&a.cross(&b)).atan2(a.dot(&b))
+    atan2(k.dot(&a.cross(&b)), a.dot(&b))
 }
 
 /// SP3: θ with `‖R(k, θ) p1 − p2‖ = d`.

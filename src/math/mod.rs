@@ -11,6 +11,7 @@
 //! | `euler.rs`      | Euler angles in all 12 sequences (intrinsic and extrinsic), yaw-pitch-roll |
 //! | `pose.rs`       | homogeneous transforms: compose, block inverse, points vs free vectors |
 //! | `frames.rs`     | a tree of named frames and "express pose P given in A, in B"          |
+//! | `trig.rs`       | a fast `atan2` (within 2 ulp of libm's) for the closed-form IK        |
 //!
 //! Naming follows Pinocchio: a pose that maps coordinates in frame `b` to frame `a` is
 //! called `a_from_b`, so `world_from_base * base_from_tool` reads as it composes.
@@ -20,6 +21,7 @@ mod frames;
 mod pose;
 mod quaternion;
 mod rotation;
+mod trig;
 
 pub use euler::{
     euler_from_rotation, rotation_from_euler, rotation_from_ypr, ypr_from_rotation, EulerKind,
@@ -39,6 +41,7 @@ pub use rotation::{
     rotation_from_axis_angle, rotation_from_matrix, rotation_from_rotvec, rotation_matrix,
     rotvec_from_rotation, ORTHONORMAL_TOLERANCE,
 };
+pub use trig::atan2;
 
 /// The scalar type of all robosim math.
 pub type Real = f64;

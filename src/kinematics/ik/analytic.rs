@@ -19,7 +19,7 @@ use super::{IkError, IkSolution, Structure};
 use crate::kinematics::subproblems::{
     rotate, rotate_by, sp1, sp1_rotor, sp2_rotors, sp3_rotors, sp4_rotors, Rotor, Sp3Fixed,
 };
-use crate::math::{transform_point, wrap_angle, Pose, Real, Rotation, Vec3, PI};
+use crate::math::{atan2, transform_point, wrap_angle, Pose, Real, Rotation, Vec3, PI};
 use crate::model::RobotModel;
 
 /// How 2π-equivalent joint values are reported.
@@ -364,7 +364,7 @@ impl AnalyticIk {
         let ex = ex_raw / l1.max(1e-300);
         let ey = k.cross(&ex);
         let tcp0 = g.m.translation.vector;
-        let ang = |v: &Vec3| v.dot(&ey).atan2(v.dot(&ex));
+        let ang = |v: &Vec3| atan2(v.dot(&ey), v.dot(&ex));
         let t = target.translation.vector;
         let off = k.dot(&(t - tcp0));
         if off.abs() > 1e-9 {
@@ -418,7 +418,7 @@ impl AnalyticIk {
         // Lecture 3.2.3.1: α = atan2(x2, x1), β = acos((l1² + r² − l2²) / (2 l1 r)),
         // φ = acos((l1² + l2² − r²) / (2 l1 l2)); elbow down q1 = α − β, q2 = π − φ;
         // elbow up (the exercise) q1 = α + β, q2 = −(π − φ).
-        let alpha = x2.atan2(x1);
+        let alpha = atan2(x2, x1);
         let beta = ((l1 * l1 + r2 - l2 * l2) / (2.0 * l1 * r.max(1e-300)))
             .clamp(-1.0, 1.0)
             .acos();
@@ -908,9 +908,9 @@ impl OrthoWrist {
             c: -m31 / sb,
             s: m21 / sb,
         };
-        let alpha = m21.atan2(-m31);
-        let b = sb.atan2(m11);
-        let gamma = m12.atan2(m13);
+        let alpha = atan2(m21, -m31);
+        let b = atan2(sb, m11);
+        let gamma = atan2(m12, m13);
         // Label: h5 · (h4 × R(h5, q5) h6) = sin b, positive for the first solution.
         Some([
             WristSolution {
