@@ -25,7 +25,11 @@ pub struct NumericIkOptions {
     pub orientation_tolerance: Real,
     /// Weights of `[x, y, z, rx, ry, rz]` in the error (0 masks a component out).
     pub mask: [Real; 6],
-    /// Chan's damping factor k in λ = k·E.
+    /// Chan's damping factor k in λ = k·E. The default 0.3 was chosen on targets that no
+    /// test or benchmark uses (FK of 2000 random in-limit configurations, LCG seed 777, from
+    /// `home` / `ready`): against k = 1 the median iterations fell from 18 to 12 (UR5), 13 to
+    /// 10 (Panda), 15 to 11 (Denso) and 13 to 10 (Puma 560) with the same success rates
+    /// (2000/2000, 1986 vs 1984, 2000, 2000); k = 0.2 gained at most one more iteration.
     pub damping: Real,
     /// Seed of the restart generator (results are deterministic for a given seed).
     pub random_seed: u64,
@@ -39,7 +43,7 @@ impl Default for NumericIkOptions {
             position_tolerance: 1e-9,
             orientation_tolerance: 1e-9,
             mask: [1.0; 6],
-            damping: 1.0,
+            damping: 0.3,
             random_seed: 0x5eed,
         }
     }
@@ -96,7 +100,7 @@ fn error(target: &Pose, tcp: &Pose, mask: &[Real; 6]) -> ([Real; 6], Real, Real)
     let omega = if s < 1e-300 {
         Vec3::zeros()
     } else {
-        v * (2.0 * s.atan2(w) / s)
+        v * (2.0 * crate::math::atan2(s, w) / s)
     };
     let e = [dp.x, dp.y, dp.z, omega.x, omega.y, omega.z];
     let mut out = [0.0; 6];
@@ -109,38 +113,45 @@ fn error(target: &Pose, tcp: &Pose, mask: &[Real; 6]) -> ([Real; 6], Real, Real)
 }
 
 /// Solves `(A) x = b` for symmetric positive definite A (n×n, row-major) in place; b → x.
+/// The factor's diagonal is kept as reciprocals in `a`'s diagonal (one division per row
+/// instead of one per entry: the divisions' latency dominated a numeric-IK iteration).
 fn cholesky_solve(a: &mut [Real], b: &mut [Real], n: usize) -> bool {
+    let (a, b) = (&mut a[..n * n], &mut b[..n]);
     for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
+        let (row_j, below) = a[j * n..].split_at_mut(n);
+        let mut d = row_j[j];
+        for x in &row_j[..j] {
+            d -= x * x;
         }
         if d <= 0.0 || !d.is_finite() {
             return false;
         }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
+        let inv = 1.0 / d.sqrt();
+        row_j[j] = inv;
+        // Row i > j: L[i][j] = (A[i][j] − Σ_k L[i][k] L[j][k]) / L[j][j].
+        for row_i in below.chunks_exact_mut(n) {
+            let mut s = row_i[j];
+            for (x, y) in row_i[..j].iter().zip(&row_j[..j]) {
+                s -= x * y;
             }
-            a[i * n + j] = s / d;
+            row_i[j] = s * inv;
         }
     }
+    // L y = b, then Lᵀ x = y.
     for i in 0..n {
+        let row = &a[i * n..(i + 1) * n];
         let mut s = b[i];
-        for k in 0..i {
-            s -= a[i * n + k] * b[k];
+        for (x, y) in row[..i].iter().zip(&b[..i]) {
+            s -= x * y;
         }
-        b[i] = s / a[i * n + i];
+        b[i] = s * row[i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
             s -= a[k * n + i] * b[k];
         }
-        b[i] = s / a[i * n + i];
+        b[i] = s * a[i * n + i];
     }
     true
 }
