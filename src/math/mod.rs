@@ -143,10 +143,18 @@ pub enum MathError {
 }
 
 /// Wraps an angle to (−π, π].
+#[inline]
 pub fn wrap_angle(a: Real) -> Real {
     if a > -PI && a <= PI {
         return a; // already wrapped (atan2's results): skip the remainder
     }
+    wrap_outside(a)
+}
+
+/// [`wrap_angle`] of an angle outside (−π, π] (kept out of line: the hot callers, the
+/// closed-form IK, mostly pass wrapped angles).
+#[cold]
+fn wrap_outside(a: Real) -> Real {
     // Within a turn of the interval (sums and differences of wrapped angles): one step of
     // 2π, exact for 2π ≤ |a| ≤ 3π (Sterbenz), without the division of the remainder.
     if a > PI && a <= 3.0 * PI {

@@ -2,7 +2,8 @@
 //!
 //! glibc's `atan2` is correctly rounded, and that costs: it was about 37 % of a closed-form
 //! 6R solve (20 calls per target), roughly 35–45 ns a call on the 2-core machine. This one
-//! reduces to an angle in [0, π/8] and evaluates one polynomial: about 14 ns, and within
+//! reduces to an angle in [0, π/8] and evaluates one polynomial, without branches but
+//! for non-finite or zero arguments: about 14 ns, and within
 //! 2 ulp of glibc's result over the tests' samples (see the tests below).
 //!
 //! The reduction: with `a = min(|y|, |x|)` and `b = max(|y|, |x|)`, `atan(a/b)` is
@@ -40,36 +41,45 @@ const PI_2_LO: Real = 6.123_233_995_736_766e-17;
 const PI_HI: Real = std::f64::consts::PI;
 const PI_LO: Real = 1.224_646_799_147_353_2e-16;
 
+/// The octant's `atan2 = HI + SIGN·r + LO` by (|y| > |x|, x negative): r, π − r, π/2 − r
+/// and π/2 + r (π − (π/2 − r) in one rounding), the constants split into a double and what
+/// it leaves out. A table rather than branches: IK angles fall in every octant.
+const OCTANT_HI: [Real; 4] = [0.0, PI_HI, PI_2_HI, PI_2_HI];
+const OCTANT_LO: [Real; 4] = [0.0, PI_LO, PI_2_LO, PI_2_LO];
+const OCTANT_SIGN: [Real; 4] = [1.0, -1.0, -1.0, 1.0];
+
 /// `atan2(y, x)` in [−π, π], the same conventions as [`f64::atan2`] (signed zeros, the
 /// quadrants, ±π for a negative `x` with a zero `y`); infinite or NaN arguments and
 /// `x = y = 0` are handed to [`f64::atan2`]. Within 2 ulp of it elsewhere.
 #[inline]
 pub fn atan2(y: Real, x: Real) -> Real {
     let (ay, ax) = (y.abs(), x.abs());
-    let (a, b) = if ay <= ax { (ay, ax) } else { (ax, ay) };
-    // b > 0 and finite (false for NaN, infinity and b = 0): the polynomial path.
-    if !(b > 0.0 && b < Real::INFINITY) {
+    let (a, b) = (ay.min(ax), ay.max(ax));
+    // b > 0 and both finite (min and max drop a NaN, the sum keeps it; a sum that
+    // overflows goes to the library too): the polynomial path.
+    if !(b > 0.0 && ay + ax < Real::INFINITY) {
         return y.atan2(x);
     }
-    let (u, base) = if a <= TAN_PI_8 * b {
-        (a / b, 0.0)
-    } else {
-        ((a - b) / (a + b), PI_4)
-    };
+    // Selects, not branches (see OCTANT_HI): u = a/b, or (a − b)/(a + b) with π/4 added.
+    let small = a <= TAN_PI_8 * b;
+    let num = if small { a } else { a - b };
+    let den = if small { b } else { a + b };
+    let base = if small { 0.0 } else { PI_4 };
+    let u = num / den;
     let z = u * u;
-    let mut p = P[0];
-    for c in &P[1..] {
-        p = p * z + c;
-    }
+    // P(z) by Estrin's scheme (a shorter dependency chain than Horner's); c(i) is the
+    // coefficient of z^i.
+    let c = |i: usize| P[10 - i];
+    let (z2, z4) = (z * z, z * z * (z * z));
+    let z8 = z4 * z4;
+    let (a0, a1) = (c(0) + c(1) * z, c(2) + c(3) * z);
+    let (a2, a3) = (c(4) + c(5) * z, c(6) + c(7) * z);
+    let a4 = c(8) + c(9) * z;
+    let (b0, b1, b2) = (a0 + a1 * z2, a2 + a3 * z2, a4 + c(10) * z2);
+    let p = (b0 + b1 * z4) + b2 * z8;
     let r = base + (u + u * z * p);
-    // The octant: r, π − r, π/2 − r or π/2 + r (π − (π/2 − r) in one rounding).
-    let r = match (ay > ax, x.is_sign_negative()) {
-        (false, false) => r,
-        (false, true) => (PI_HI - r) + PI_LO,
-        (true, false) => (PI_2_HI - r) + PI_2_LO,
-        (true, true) => (PI_2_HI + r) + PI_2_LO,
-    };
-    r.copysign(y)
+    let i = (((ay > ax) as usize) << 1) | x.is_sign_negative() as usize;
+    ((OCTANT_HI[i] + OCTANT_SIGN[i] * r) + OCTANT_LO[i]).copysign(y)
 }
 
 #[cfg(test)]
