@@ -5,6 +5,14 @@
 //! (target ≥ 1000×), and the logging overhead per cycle.
 //!
 //! Run: `cargo bench --bench controller`.
+//!
+//! For profiling, two environment variables shorten the one-shot runs (criterion's loop is
+//! unchanged): `ROBOSIM_BENCH_SECONDS` (robot time of each run, default 3600) and
+//! `ROBOSIM_BENCH_LOG` (a comma list of the recorded runs to make, out of `zstd`, `lz4`,
+//! `none`, `decimated`; default all, empty for none). For example
+//! `ROBOSIM_BENCH_SECONDS=60 ROBOSIM_BENCH_LOG=lz4 valgrind --tool=callgrind
+//! target/release/deps/controller-* --bench nomatch` counts the instructions of one logged
+//! minute (and of the unlogged minute before it).
 
 #[path = "hour_program.rs"]
 mod hour_program;
@@ -19,6 +27,22 @@ use std::path::Path;
 use std::time::Instant;
 
 const HOUR: f64 = 3600.0;
+
+/// Robot time of the one-shot runs (s): `ROBOSIM_BENCH_SECONDS`, default one hour.
+fn seconds() -> f64 {
+    std::env::var("ROBOSIM_BENCH_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(HOUR)
+}
+
+/// Whether the one-shot recorded run `name` is wanted (`ROBOSIM_BENCH_LOG`, default all).
+fn wanted(name: &str) -> bool {
+    match std::env::var("ROBOSIM_BENCH_LOG") {
+        Ok(list) => list.split(',').any(|w| w.trim() == name),
+        Err(_) => true,
+    }
+}
 
 fn controller() -> Controller {
     let model =
@@ -44,7 +68,7 @@ fn logged_hour(wall: f64, rate: RecordRate, compression: Compression, label: &st
     capture.attach(logged.model(), "robots/ur5.toml", 0.0);
     let slot = std::rc::Rc::new(std::cell::RefCell::new(Some(capture)));
     logged.add_observer(Box::new(CaptureObserver(slot.clone())));
-    program(&mut logged, HOUR);
+    program(&mut logged, seconds());
     let finished = slot.borrow_mut().take().map(Capture::finish);
     finished.expect("a capture").expect("recording finished");
     let wall_logged = start.elapsed().as_secs_f64();
@@ -66,7 +90,7 @@ fn bench_controller(c: &mut Criterion) {
     // The ratio, measured once outside criterion's loop as well.
     let mut ctl = controller();
     let start = Instant::now();
-    let moves = program(&mut ctl, HOUR);
+    let moves = program(&mut ctl, seconds());
     let wall = start.elapsed().as_secs_f64();
     eprintln!(
         "one hour program: {moves} moves, {:.0} s of robot time in {wall:.3} s wall clock = {:.0}× real time",
@@ -74,21 +98,29 @@ fn bench_controller(c: &mut Criterion) {
         ctl.time() / wall
     );
     // The same hour with recording at the default rate, and decimated.
-    let compressions = [Compression::Zstd, Compression::Lz4, Compression::None];
-    for c in compressions {
-        logged_hour(wall, RecordRate::default(), c, "default rate");
+    let compressions = [
+        ("zstd", Compression::Zstd),
+        ("lz4", Compression::Lz4),
+        ("none", Compression::None),
+    ];
+    for (name, c) in compressions {
+        if wanted(name) {
+            logged_hour(wall, RecordRate::default(), c, "default rate");
+        }
     }
     let every_10 = RecordRate {
         joints_every: 10,
         tf_every: 10,
         scene_every: 50,
     };
-    logged_hour(
-        wall,
-        every_10,
-        Compression::default(),
-        "joints and tf every 10th cycle, scene every 50th",
-    );
+    if wanted("decimated") {
+        logged_hour(
+            wall,
+            every_10,
+            Compression::default(),
+            "joints and tf every 10th cycle, scene every 50th",
+        );
+    }
     let mut group = c.benchmark_group("controller");
     group.sample_size(10);
     group.bench_function("one_hour_program_ur5", |b| {
