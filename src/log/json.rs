@@ -1,5 +1,5 @@
 //! A small hand-written JSON writer for the messages written every cycle (`/joint_states`,
-//! `/tcp`, `/tf`): no serde on the hot path, integers with itoa, and numbers rounded to
+//! `/tcp`, `/tf`): no serde on the hot path, and numbers rounded to
 //! [`DECIMALS`] decimal places (1 µm, 1 µrad, 1 µm/s ...) written as plain decimals with
 //! trailing zeros dropped. The colder messages (`/scene`, `/log`) keep serde.
 //!
@@ -21,43 +21,114 @@ const FIXED_LIMIT: Real = 1e12;
 /// Appends `v` rounded to [`DECIMALS`] places as a JSON number (`-1.570796`, `0.25`, `3`,
 /// `0`); magnitudes ≥ 1e12 in the shortest round-trip form; `null` if it is not finite
 /// (JSON has no NaN or infinity; serde_json writes `null` too).
+///
+/// This runs about 35 times per recorded cycle, so it avoids library calls and loops over
+/// digits: rounding by truncation (`as i64`) with an exact remainder instead of `f64::round`
+/// (a libm call on baseline x86-64), and the six decimals as three digit pairs into a slot
+/// of fixed size at the end of `out`, cut to length afterwards.
 #[inline]
 pub fn float(out: &mut Vec<u8>, v: Real) {
-    if !v.is_finite() {
-        out.extend_from_slice(b"null");
+    if !(v.abs() < FIXED_LIMIT) {
+        if v.is_finite() {
+            let mut b = zmij::Buffer::new();
+            out.extend_from_slice(b.format_finite(v).as_bytes());
+        } else {
+            out.extend_from_slice(b"null");
+        }
         return;
     }
-    if v.abs() >= FIXED_LIMIT {
-        let mut b = zmij::Buffer::new();
-        out.extend_from_slice(b.format_finite(v).as_bytes());
-        return;
-    }
-    let n = (v * SCALE).round() as i64;
+    let n = round_half_away(v * SCALE);
     if n < 0 {
         out.push(b'-');
     }
-    let n = n.unsigned_abs();
-    let (int, mut frac) = (n / 1_000_000, n % 1_000_000);
-    uint(out, int);
+    let a = n.unsigned_abs();
+    let int = a / 1_000_000;
+    // |v| < 1e12: at most 12 integer digits, then '.' and 6 decimals.
+    let start = out.len();
+    out.resize(start + 19, b'0');
+    let slot = &mut out[start..start + 19];
+    let mut k = if int < 10 {
+        slot[0] = b'0' + int as u8;
+        1
+    } else {
+        digits_into(slot, int)
+    };
+    let frac = (a % 1_000_000) as u32;
     if frac != 0 {
-        let mut digits = DECIMALS as usize;
-        while frac % 10 == 0 {
-            frac /= 10;
-            digits -= 1;
+        let d = &mut slot[k..k + 7];
+        d[0] = b'.';
+        d[1..3].copy_from_slice(pair(frac / 10_000));
+        d[3..5].copy_from_slice(pair(frac / 100 % 100));
+        d[5..7].copy_from_slice(pair(frac % 100));
+        // Trailing zeros dropped (frac ≠ 0, so a nonzero decimal ends the scan).
+        let mut len = 7;
+        while d[len - 1] == b'0' {
+            len -= 1;
         }
-        out.push(b'.');
-        let mut b = itoa::Buffer::new();
-        let f = b.format(frac);
-        out.extend(std::iter::repeat_n(b'0', digits - f.len()));
-        out.extend_from_slice(f.as_bytes());
+        k += len;
+    }
+    out.truncate(start + k);
+}
+
+/// The two decimal digits of `v` < 100.
+#[inline]
+fn pair(v: u32) -> &'static [u8] {
+    const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
+        2021222324252627282930313233343536373839\
+        4041424344454647484950515253545556575859\
+        6061626364656667686970717273747576777879\
+        8081828384858687888990919293949596979899";
+    let i = 2 * v as usize;
+    &PAIRS[i..i + 2]
+}
+
+/// Writes the decimal digits of `v` at the start of `slot`; returns how many.
+fn digits_into(slot: &mut [u8], mut v: u64) -> usize {
+    let mut tmp = [0u8; 20];
+    let mut i = tmp.len();
+    loop {
+        i -= 1;
+        tmp[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    let n = tmp.len() - i;
+    slot[..n].copy_from_slice(&tmp[i..]);
+    n
+}
+
+/// `x` rounded to the nearest integer, halves away from zero (what `f64::round` does), for
+/// |x| < 1e18. Exact: for |x| < 2⁵² the remainder `x − trunc(x)` is representable, and above
+/// that every `f64` is already an integer.
+#[inline]
+fn round_half_away(x: Real) -> i64 {
+    let t = x as i64;
+    let rest = x - t as Real;
+    if rest >= 0.5 {
+        t + 1
+    } else if rest <= -0.5 {
+        t - 1
+    } else {
+        t
     }
 }
 
 /// Appends an unsigned integer.
 #[inline]
-pub fn uint(out: &mut Vec<u8>, v: u64) {
-    let mut b = itoa::Buffer::new();
-    out.extend_from_slice(b.format(v).as_bytes());
+pub fn uint(out: &mut Vec<u8>, mut v: u64) {
+    let mut buf = [0u8; 20];
+    let mut i = buf.len();
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&buf[i..]);
 }
 
 /// Appends a JSON string with the escapes JSON requires (`"`, `\`, control characters).
@@ -194,6 +265,39 @@ mod tests {
                 (back - v).abs() <= 0.5e-6 * (1.0 + 1e-9) + v.abs() * 1e-15,
                 "{v} → {s}"
             );
+        }
+    }
+
+    #[test]
+    fn rounding_matches_f64_round() {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut cases = vec![
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.49999999999999994,
+            4503599627370495.5,
+            1e17,
+        ];
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((x % 19) as i32);
+            cases.push(v);
+            // Exact halves at many magnitudes.
+            cases.push((v * 2.0).trunc() / 2.0);
+        }
+        for v in cases {
+            assert_eq!(round_half_away(v), v.round() as i64, "{v}");
+        }
+    }
+
+    #[test]
+    fn integers_are_plain_digits() {
+        for v in [0, 7, 10, 1_000_000_000, u64::MAX] {
+            assert_eq!(text(|b| uint(b, v)), v.to_string());
         }
     }
 
