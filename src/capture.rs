@@ -1,7 +1,7 @@
-//! The adapter between the controller and the recorder: a [`CycleObserver`] that computes
-//! every link frame of each cycle with [`forward_kinematics`] and feeds plain data to
-//! [`crate::log::Recorder`] (only on the cycles that write frames). It is the only module
-//! that knows both layers.
+//! The adapter between the controller and the recorder: a [`CycleObserver`] that takes
+//! every link frame of each cycle from the controller's forward kinematics
+//! ([`Sample::fk`]) and feeds plain data to [`crate::log::Recorder`] (only on the cycles
+//! that write frames). It is the only module that knows both layers.
 //!
 //! A [`Capture`] lives in a shared slot ([`SharedCapture`]): the controller's observer, the
 //! script's `print` hook and `stop_log()` all reach it there; emptying the slot drops the
@@ -124,17 +124,24 @@ impl Capture {
         let Some(k) = self.kin.as_mut() else {
             return;
         };
-        // Link frames only for the cycles that write /tf or /scene.
+        // Link frames only for the cycles that write /tf or /scene: the controller's own
+        // forward kinematics of this cycle, else computed here.
         if self.recorder.next_cycle_needs_frames() {
-            if forward_kinematics(&k.model, &mut k.fk, s.q).is_err() {
-                return;
-            }
+            let fk = match s.fk {
+                Some(fk) => fk,
+                None => {
+                    if forward_kinematics(&k.model, &mut k.fk, s.q).is_err() {
+                        return;
+                    }
+                    &k.fk
+                }
+            };
             let n = k.frames.len();
             k.frames[0].world_from_frame = k.model.base;
-            for (f, p) in k.frames[1..n - 2].iter_mut().zip(&k.fk.world_from_link) {
+            for (f, p) in k.frames[1..n - 2].iter_mut().zip(&fk.world_from_link) {
                 f.world_from_frame = *p;
             }
-            k.frames[n - 2].world_from_frame = k.fk.world_from_flange;
+            k.frames[n - 2].world_from_frame = fk.world_from_flange;
             k.frames[n - 1].world_from_frame = s.world_from_tcp;
         }
         let dt = s.time - self.time;

@@ -135,6 +135,9 @@ pub struct Sample<'a> {
     pub world_from_base: Pose,
     /// The cell, if any (observers cache against [`World::revision`]).
     pub world: Option<&'a World>,
+    /// Every link frame of this cycle (the forward kinematics `world_from_tcp` came from;
+    /// its `world_from_tcp` is without the tool correction), `None` if it failed.
+    pub fk: Option<&'a FkData>,
 }
 
 /// Things that happen, for logs.
@@ -832,8 +835,12 @@ impl Controller {
         if self.observers.is_empty() && self.recording.is_none() {
             return;
         }
-        let q = self.q.clone();
-        let world = self.world_tcp_of(&q).unwrap_or_else(|_| Pose::identity());
+        let fk_ok = forward_kinematics(&self.model, &mut self.fk, &self.q).is_ok();
+        let world = if fk_ok {
+            self.fk.world_from_tcp * self.tool_correction
+        } else {
+            Pose::identity()
+        };
         let sample = Sample {
             time: self.time,
             q: &self.q,
@@ -842,6 +849,7 @@ impl Controller {
             world_from_tcp: world,
             world_from_base: self.base,
             world: self.world.as_ref(),
+            fk: fk_ok.then_some(&self.fk),
         };
         for o in &mut self.observers {
             o.cycle(&sample);

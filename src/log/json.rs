@@ -12,9 +12,11 @@
 
 use crate::math::{quat_from_rotation, Real, Rotation, Vec3};
 
-/// Decimal places of every number on the hot channels: 1e-6 of the SI unit.
+/// Decimal places of every number on the hot channels: 1e-6 of the SI unit. [`float`]
+/// writes them as three digit pairs, so this is fixed.
 pub const DECIMALS: u32 = 6;
 const SCALE: Real = 1e6;
+const _: () = assert!(DECIMALS == 6 && SCALE == 1e6);
 /// Beyond this magnitude the scaled value would not fit the integer path.
 const FIXED_LIMIT: Real = 1e12;
 

@@ -532,6 +532,7 @@ mod tests {
             world_from_tcp: Pose::identity(),
             world_from_base: Pose::identity(),
             world: None,
+            fk: None,
         });
     }
 
