@@ -22,15 +22,21 @@
 //! obstacles, the attached object, taught points, collision markers), written when they
 //! change. Numbers on the per-cycle channels are rounded to 6 decimals (1 µm, 1 µrad).
 //!
+//! **Threads**: messages are encoded here, on the caller's thread, and written by a thread
+//! that owns the [`mcap::Writer`] (see [`writer`]); the bytes do not depend on it.
+//!
 //! **Crash safety**: the current chunk is closed and written out ([`mcap::Writer::flush`])
-//! whenever one simulated second has passed since the last flush, and by the writer when a
-//! chunk exceeds [`RecorderOptions::chunk_bytes`]. Dropping the recorder finishes the file
-//! (summary, footer), so an error, a panic or a caught Ctrl-C leave a complete file; after a
-//! hard kill [`recover`] rewrites the completed chunks into a complete file.
+//! whenever half a simulated second has passed since the last flush, and by the writer when a
+//! chunk exceeds [`RecorderOptions::chunk_bytes`]; the writer thread is at most one such
+//! interval behind, so a hard kill loses at most the last simulated second. Dropping the
+//! recorder finishes the file (summary, footer) and waits for the thread, so an error, a
+//! panic or a caught Ctrl-C leave a complete file; after a hard kill [`recover`] rewrites the
+//! completed chunks into a complete file.
 
 mod json;
 mod read;
 mod schemas;
+mod writer;
 
 pub use read::{export_csv, info, recover, ChannelInfo, FileInfo, Recovered};
 
@@ -40,6 +46,7 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use writer::{Background, Batch, Op};
 
 /// Errors of the recording layer.
 #[derive(Debug, thiserror::Error)]
@@ -86,7 +93,8 @@ impl Default for RecordRate {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderOptions {
     pub rate: RecordRate,
-    /// Simulated seconds after which the current chunk is closed and written out.
+    /// Simulated seconds after which the current chunk is closed and written out. After a
+    /// hard kill at most twice this is lost (see [`writer`]): 0.5 s by default.
     pub flush_every: Real,
     /// Uncompressed chunk size (bytes) after which the writer starts a new chunk.
     pub chunk_bytes: u64,
@@ -110,7 +118,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         RecorderOptions {
             rate: RecordRate::default(),
-            flush_every: 1.0,
+            flush_every: 0.5,
             chunk_bytes: 1 << 20,
             compression: Compression::default(),
         }
@@ -213,7 +221,11 @@ struct Channels {
 /// Writes one MCAP file. Dropping it finishes the file.
 pub struct Recorder {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    /// The thread that owns the mcap writer ([`writer`]).
+    out: Background,
+    /// What the thread gets next: the messages encoded since the last hand-over.
+    batch: Batch,
+    finished: bool,
     channels: Channels,
     opts: RecorderOptions,
     sequence: u32,
@@ -570,9 +582,15 @@ impl Recorder {
         r.joints_every = r.joints_every.max(1);
         r.tf_every = r.tf_every.max(1);
         r.scene_every = r.scene_every.max(1);
+        let out = Background::spawn(writer).map_err(|source| LogError::Create {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(Recorder {
             path: path.to_path_buf(),
-            writer: Some(writer),
+            out,
+            batch: Batch::default(),
+            finished: false,
             channels,
             opts,
             sequence: 0,
@@ -627,35 +645,46 @@ impl Recorder {
             name: "robosim".to_string(),
             metadata: m,
         };
-        let r = self.writer_mut()?.write_metadata(&record);
-        r.map_err(|e| self.werr(e))
+        self.check_open()?;
+        self.batch.ops.push(Op::Metadata(record));
+        Ok(())
     }
 
-    fn writer_mut(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>, LogError> {
-        match self.writer.as_mut() {
-            Some(w) => Ok(w),
-            None => Err(LogError::Write {
-                path: self.path.clone(),
-                message: "the recording is finished".to_string(),
-            }),
+    fn check_open(&self) -> Result<(), LogError> {
+        if self.finished {
+            return Err(self.werr("the recording is finished"));
         }
+        Ok(())
     }
 
-    /// Writes `self.buf` as a message on `channel` at `time` (ns). Times never go backwards.
+    /// Queues `self.buf` as a message on `channel` at `time` (ns). Times never go backwards.
+    /// A full batch (`chunk_bytes`) goes to the writer thread at once.
     fn put(&mut self, channel: u16, time: u64) -> Result<(), LogError> {
+        self.check_open()?;
         let time = time.max(self.last_time);
         self.last_time = time;
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
+        self.batch.ops.push(Op::Message {
+            channel,
             sequence: self.sequence,
-            log_time: time,
-            publish_time: time,
-        };
+            time,
+            len: self.buf.len(),
+        });
+        self.batch.data.extend_from_slice(&self.buf);
         self.sequence = self.sequence.wrapping_add(1);
-        let Some(w) = self.writer.as_mut() else {
-            return Err(self.werr("the recording is finished"));
+        if self.batch.data.len() as u64 >= self.opts.chunk_bytes {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+
+    /// Sends the batch to the writer thread (waiting while it writes the previous one).
+    fn hand_over(&mut self) -> Result<(), LogError> {
+        let next = Batch {
+            ops: Vec::with_capacity(self.batch.ops.len()),
+            data: Vec::with_capacity(self.batch.data.len()),
         };
-        let r = w.write_to_known_channel(&header, &self.buf);
+        let batch = std::mem::replace(&mut self.batch, next);
+        let r = self.out.send(batch);
         r.map_err(|e| self.werr(e))
     }
 
@@ -697,8 +726,8 @@ impl Recorder {
         }
         if c.time - self.last_flush >= self.opts.flush_every {
             self.last_flush = c.time;
-            let r = self.writer_mut()?.flush();
-            r.map_err(|e| self.werr(e))?;
+            self.batch.ops.push(Op::Flush);
+            self.hand_over()?;
         }
         Ok(())
     }
@@ -993,9 +1022,9 @@ impl Recorder {
     }
 
     fn finish_inner(&mut self) -> Result<(), LogError> {
-        let Some(mut w) = self.writer.take() else {
+        if self.finished {
             return Ok(());
-        };
+        }
         if !self.metadata_written {
             self.metadata_written = true;
             let record = mcap::records::Metadata {
@@ -1005,12 +1034,19 @@ impl Recorder {
                     env!("CARGO_PKG_VERSION").to_string(),
                 )]),
             };
-            w.write_metadata(&record).map_err(|e| self.werr(e))?;
+            self.batch.ops.push(Op::Metadata(record));
         }
-        w.finish().map_err(|e| self.werr(e))?;
-        let buf = w.into_inner();
-        buf.into_inner().map_err(|e| self.werr(e.error()))?;
-        Ok(())
+        self.finished = true;
+        let sent = if self.batch.is_empty() {
+            Ok(())
+        } else {
+            let batch = std::mem::take(&mut self.batch);
+            self.out.send(batch)
+        };
+        // The thread's own result (summary, footer, the file flushed) comes first: it names
+        // the first write error.
+        let done = self.out.finish();
+        done.and(sent).map_err(|e| self.werr(e))
     }
 }
 

@@ -1,0 +1,139 @@
+//! The recording thread: the [`mcap::Writer`] (record framing, chunk indexes, compression)
+//! runs on a thread of its own, fed batches of messages the recorder has already encoded.
+//!
+//! Why: per recorded cycle the mcap writer and its LZ4 stream cost more than everything
+//! else of the recording together (about 16k of 25k instructions per cycle in
+//! `cargo bench --bench controller`: each message reaches the compressor as seven small
+//! writes, and each small write costs a few hundred instructions in liblz4's frame layer).
+//! Encoding stays on the controller's thread, so the bytes and their order are exactly what
+//! a single thread would write: the file does not depend on the scheduling.
+//!
+//! **Crash safety.** A batch is handed over whenever the recorder closes a chunk (every
+//! [`super::RecorderOptions::flush_every`] simulated seconds) through a rendezvous channel:
+//! handing over batch k waits until the thread has written batch k − 1 and closed its
+//! chunk. At any moment at most two intervals are not on disk yet (the batch being written
+//! and the one being filled), which is why the default interval is half a second.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::thread::JoinHandle;
+
+pub(super) type McapWriter = mcap::Writer<BufWriter<File>>;
+
+/// One step for the thread, in order.
+pub(super) enum Op {
+    /// A message whose data is the next `len` bytes of [`Batch::data`].
+    Message {
+        channel: u16,
+        sequence: u32,
+        time: u64,
+        len: usize,
+    },
+    Metadata(mcap::records::Metadata),
+    /// Close the current chunk and write it out.
+    Flush,
+}
+
+/// Encoded messages and what to do with them.
+#[derive(Default)]
+pub(super) struct Batch {
+    pub ops: Vec<Op>,
+    pub data: Vec<u8>,
+}
+
+impl Batch {
+    pub fn is_empty(&self) -> bool {
+        self.ops.is_empty()
+    }
+}
+
+/// The handle to the thread that owns the writer.
+pub(super) struct Background {
+    tx: Option<SyncSender<Batch>>,
+    thread: Option<JoinHandle<Result<(), String>>>,
+    /// Why the thread stopped, once it has.
+    ended: Option<Result<(), String>>,
+}
+
+impl Background {
+    /// Starts the thread; it owns `writer` from now on.
+    pub fn spawn(writer: McapWriter) -> std::io::Result<Background> {
+        let (tx, rx) = sync_channel(0);
+        let thread = std::thread::Builder::new()
+            .name("robosim-recorder".to_string())
+            .spawn(move || run(writer, rx))?;
+        Ok(Background {
+            tx: Some(tx),
+            thread: Some(thread),
+            ended: None,
+        })
+    }
+
+    /// Hands `batch` over, waiting while the thread still writes the previous one. An error
+    /// if the thread has stopped (a write failed, or the recording is finished).
+    pub fn send(&mut self, batch: Batch) -> Result<(), String> {
+        let sent = match &self.tx {
+            Some(tx) => tx.send(batch).is_ok(),
+            None => false,
+        };
+        if sent {
+            return Ok(());
+        }
+        // The thread hung up: it met a write error. Collect it.
+        match self.finish() {
+            Err(e) => Err(e),
+            Ok(()) => Err("the recording is finished".to_string()),
+        }
+    }
+
+    /// Lets the thread write what it has, finish the file (summary, footer) and end; its
+    /// result. Later calls return the same result.
+    pub fn finish(&mut self) -> Result<(), String> {
+        self.tx = None;
+        if let Some(thread) = self.thread.take() {
+            let r = thread
+                .join()
+                .unwrap_or_else(|_| Err("the recording thread panicked".to_string()));
+            self.ended = Some(r);
+        }
+        self.ended.clone().unwrap_or(Ok(()))
+    }
+}
+
+fn run(mut w: McapWriter, rx: Receiver<Batch>) -> Result<(), String> {
+    while let Ok(batch) = rx.recv() {
+        write_batch(&mut w, &batch).map_err(|e| e.to_string())?;
+    }
+    w.finish().map_err(|e| e.to_string())?;
+    w.into_inner()
+        .into_inner()
+        .map_err(|e| e.error().to_string())?;
+    Ok(())
+}
+
+fn write_batch(w: &mut McapWriter, batch: &Batch) -> mcap::McapResult<()> {
+    let mut at = 0;
+    for op in &batch.ops {
+        match op {
+            Op::Message {
+                channel,
+                sequence,
+                time,
+                len,
+            } => {
+                let header = mcap::records::MessageHeader {
+                    channel_id: *channel,
+                    sequence: *sequence,
+                    log_time: *time,
+                    publish_time: *time,
+                };
+                w.write_to_known_channel(&header, &batch.data[at..at + len])?;
+                at += len;
+            }
+            Op::Metadata(m) => w.write_metadata(m)?,
+            Op::Flush => w.flush()?,
+        }
+    }
+    Ok(())
+}
