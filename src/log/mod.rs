@@ -248,7 +248,8 @@ pub struct Recorder {
     attached: Option<SceneObject>,
     /// Collision markers: the contact point and the two bodies.
     contacts: Vec<(Vec3, String)>,
-    buf: Vec<u8>,
+    /// Where the message being encoded starts in the batch's data.
+    msg_start: usize,
 }
 
 fn ns(time: Real) -> u64 {
@@ -545,6 +546,10 @@ impl Recorder {
             .compression(compression)
             .compression_level(level)
             .compression_threads(0)
+            // An LZ4 frame carries a checksum of its uncompressed content (xxHash32, checked
+            // by liblz4 when it decompresses), so the chunk's own CRC of the same bytes would be a
+            // second pass over them for nothing; zstd frames and plain chunks keep the CRC.
+            .calculate_chunk_crcs(opts.compression != Compression::Lz4)
             .chunk_size(Some(opts.chunk_bytes))
             .profile("")
             .create(BufWriter::new(file))
@@ -607,7 +612,7 @@ impl Recorder {
             obstacles: Vec::new(),
             attached: None,
             contacts: Vec::new(),
-            buf: Vec::with_capacity(4096),
+            msg_start: 0,
         })
     }
 
@@ -657,19 +662,27 @@ impl Recorder {
         Ok(())
     }
 
-    /// Queues `self.buf` as a message on `channel` at `time` (ns). Times never go backwards.
-    /// A full batch (`chunk_bytes`) goes to the writer thread at once.
+    /// Starts a message: its data is what follows in the batch.
+    fn begin(&mut self) {
+        self.msg_start = self.batch.data.len();
+    }
+
+    /// Queues the bytes written to the batch since [`Recorder::begin`] as a message on
+    /// `channel` at `time` (ns). Times never go backwards. A full batch (`chunk_bytes`) goes
+    /// to the writer thread at once.
     fn put(&mut self, channel: u16, time: u64) -> Result<(), LogError> {
-        self.check_open()?;
+        if let Err(e) = self.check_open() {
+            self.batch.data.truncate(self.msg_start);
+            return Err(e);
+        }
         let time = time.max(self.last_time);
         self.last_time = time;
         self.batch.ops.push(Op::Message {
             channel,
             sequence: self.sequence,
             time,
-            len: self.buf.len(),
+            len: self.batch.data.len() - self.msg_start,
         });
-        self.batch.data.extend_from_slice(&self.buf);
         self.sequence = self.sequence.wrapping_add(1);
         if self.batch.data.len() as u64 >= self.opts.chunk_bytes {
             self.hand_over()?;
@@ -679,21 +692,22 @@ impl Recorder {
 
     /// Sends the batch to the writer thread (waiting while it writes the previous one).
     fn hand_over(&mut self) -> Result<(), LogError> {
-        let next = Batch {
+        let next = self.out.spare().unwrap_or_else(|| Batch {
             ops: Vec::with_capacity(self.batch.ops.len()),
             data: Vec::with_capacity(self.batch.data.len()),
-        };
+        });
         let batch = std::mem::replace(&mut self.batch, next);
         let r = self.out.send(batch);
         r.map_err(|e| self.werr(e))
     }
 
     fn encode<T: Serialize>(&mut self, msg: &T) -> Result<(), LogError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|e| LogError::Write {
-            path: self.path.clone(),
-            message: e.to_string(),
-        })
+        self.begin();
+        if let Err(e) = serde_json::to_writer(&mut self.batch.data, msg) {
+            self.batch.data.truncate(self.msg_start);
+            return Err(self.werr(e));
+        }
+        Ok(())
     }
 
     /// Whether the next [`Recorder::cycle`] writes `/tf` or `/scene` (and so needs frames).
@@ -732,10 +746,10 @@ impl Recorder {
         Ok(())
     }
 
-    /// `/joint_states` into `self.buf` (hand-written JSON, see [`json`]).
+    /// `/joint_states` into the batch (hand-written JSON, see [`json`]).
     fn write_joints(&mut self, t: u64, c: &CycleData<'_>) -> Result<(), LogError> {
-        let b = &mut self.buf;
-        b.clear();
+        self.begin();
+        let b = &mut self.batch.data;
         b.extend_from_slice(b"{\"timestamp\":");
         json::stamp(b, t);
         if self.names_due {
@@ -758,10 +772,10 @@ impl Recorder {
         Ok(())
     }
 
-    /// `/tcp` into `self.buf`.
+    /// `/tcp` into the batch.
     fn write_tcp(&mut self, t: u64, c: &CycleData<'_>) {
-        let b = &mut self.buf;
-        b.clear();
+        self.begin();
+        let b = &mut self.batch.data;
         b.extend_from_slice(b"{\"timestamp\":");
         json::stamp(b, t);
         b.extend_from_slice(b",\"frame_id\":\"world\",\"position\":");
@@ -775,11 +789,11 @@ impl Recorder {
         b.push(b'}');
     }
 
-    /// `/tf` into `self.buf`: the chain, each frame relative to the one before, then the
+    /// `/tf` into the batch: the chain, each frame relative to the one before, then the
     /// taught points (and user frames) relative to the world.
     fn write_tf(&mut self, t: u64, frames: &[NamedFrame], user_base: &Pose) {
-        let b = &mut self.buf;
-        b.clear();
+        self.begin();
+        let b = &mut self.batch.data;
         b.extend_from_slice(b"{\"transforms\":[");
         let mut first = true;
         let mut one = |b: &mut Vec<u8>, parent: &str, child: &str, rel: &Pose| {

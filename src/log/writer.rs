@@ -51,6 +51,8 @@ impl Batch {
 /// The handle to the thread that owns the writer.
 pub(super) struct Background {
     tx: Option<SyncSender<Batch>>,
+    /// Written batches, emptied, for reuse (no allocation per hand-over).
+    spare: Receiver<Batch>,
     thread: Option<JoinHandle<Result<(), String>>>,
     /// Why the thread stopped, once it has.
     ended: Option<Result<(), String>>,
@@ -60,11 +62,13 @@ impl Background {
     /// Starts the thread; it owns `writer` from now on.
     pub fn spawn(writer: McapWriter) -> std::io::Result<Background> {
         let (tx, rx) = sync_channel(0);
+        let (spare_tx, spare) = sync_channel(2);
         let thread = std::thread::Builder::new()
             .name("robosim-recorder".to_string())
-            .spawn(move || run(writer, rx))?;
+            .spawn(move || run(writer, rx, spare_tx))?;
         Ok(Background {
             tx: Some(tx),
+            spare,
             thread: Some(thread),
             ended: None,
         })
@@ -87,6 +91,11 @@ impl Background {
         }
     }
 
+    /// An empty batch with the capacity of an earlier one, if the thread has one to give back.
+    pub fn spare(&self) -> Option<Batch> {
+        self.spare.try_recv().ok()
+    }
+
     /// Lets the thread write what it has, finish the file (summary, footer) and end; its
     /// result. Later calls return the same result.
     pub fn finish(&mut self) -> Result<(), String> {
@@ -101,9 +110,12 @@ impl Background {
     }
 }
 
-fn run(mut w: McapWriter, rx: Receiver<Batch>) -> Result<(), String> {
-    while let Ok(batch) = rx.recv() {
+fn run(mut w: McapWriter, rx: Receiver<Batch>, spare: SyncSender<Batch>) -> Result<(), String> {
+    while let Ok(mut batch) = rx.recv() {
         write_batch(&mut w, &batch).map_err(|e| e.to_string())?;
+        batch.ops.clear();
+        batch.data.clear();
+        let _ = spare.try_send(batch);
     }
     w.finish().map_err(|e| e.to_string())?;
     w.into_inner()
