@@ -387,6 +387,34 @@ fn sigint_stops_the_run_and_leaves_a_complete_file() {
     );
 }
 
+/// `robosim log info FILE | head -1` and `... export ... | head`: a reader that hangs up early
+/// ends the listing quietly (exit 0, no panic), as `ls` or `cat` would.
+#[test]
+fn log_listings_stop_quietly_when_the_reader_hangs_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = script_in(dir.path(), "short.rhai", SHORT);
+    let log = dir.path().join("short.mcap");
+    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let l = log.to_str().unwrap();
+    for args in [
+        vec!["log", "info", l],
+        vec!["log", "export", l, "--topic", "/joint_states", "--csv"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_robosim"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Close the read end before robosim has read the file: its first write meets a
+        // broken pipe.
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+    }
+}
+
 #[test]
 fn log_info_and_export_print_counts_and_csv() {
     let dir = tempfile::tempdir().unwrap();
