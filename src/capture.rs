@@ -7,7 +7,7 @@
 //! script's `print` hook and `stop_log()` all reach it there; emptying the slot drops the
 //! recorder, which finishes the file.
 
-use crate::controller::{CycleObserver, Event, Sample};
+use crate::controller::{CycleObserver, Event, Origin, Sample};
 use crate::kinematics::{forward_kinematics, FkData};
 use crate::log::{
     CycleData, Level, LogError, NamedFrame, Recorder, RecordingInfo, SceneObject, SceneShape,
@@ -230,26 +230,34 @@ impl Capture {
                 command,
                 description,
                 time,
-            } => self.recorder.log(
-                *time,
-                Level::Info,
-                "controller",
-                &format!("{command} started: {description}"),
-                "",
-                0,
-            ),
+                origin,
+            } => {
+                let (file, line, at) = self.origin_fields(origin.as_ref());
+                self.recorder.log(
+                    *time,
+                    Level::Info,
+                    "controller",
+                    &format!("{command}{at} started: {description}"),
+                    &file,
+                    line,
+                )
+            }
             Event::MoveFinished {
                 command,
                 time,
                 duration,
-            } => self.recorder.log(
-                *time,
-                Level::Info,
-                "controller",
-                &format!("{command} finished after {duration:.3} s"),
-                "",
-                0,
-            ),
+                origin,
+            } => {
+                let (file, line, at) = self.origin_fields(origin.as_ref());
+                self.recorder.log(
+                    *time,
+                    Level::Info,
+                    "controller",
+                    &format!("{command}{at} finished after {duration:.3} s"),
+                    &file,
+                    line,
+                )
+            }
             Event::Error { message, time } => {
                 self.recorder
                     .log(*time, Level::Error, "controller", message, "", 0)
@@ -275,6 +283,22 @@ impl Capture {
             }
         };
         self.keep(r);
+    }
+
+    /// `foxglove.Log`'s `file` and `line` for a command given at `origin` (the recording's
+    /// script if the origin names no file; 0 for no line), and the message's " (line N)".
+    fn origin_fields(&self, origin: Option<&Origin>) -> (String, u32, String) {
+        match origin {
+            Some(o) if o.line > 0 => {
+                let file = if o.file.is_empty() {
+                    self.info.script.clone()
+                } else {
+                    o.file.clone()
+                };
+                (file, o.line, format!(" (line {})", o.line))
+            }
+            _ => (String::new(), 0, String::new()),
+        }
     }
 
     /// A line of script output (or an error) at the current simulated time.

@@ -197,6 +197,51 @@ fn a_recording_reads_back_with_schemas_counts_times_and_fk() {
     assert!(info.metadata["robosim"]["script"].ends_with("short.rhai"));
 }
 
+/// Move events on `/log` name the command and the script line that gave it, in the text and
+/// in `foxglove.Log`'s `file` and `line`; a blended move's "finished" (written while the next
+/// command runs) keeps its own line.
+#[test]
+fn move_events_carry_the_script_line_of_their_command() {
+    let dir = tempfile::tempdir().unwrap();
+    // Hand-counted: move_joints on line 3, move_lin_rel (spanning two lines) on line 5,
+    // move_ptp on line 7.
+    let text = r#"// line 1
+use_robot("ur5");
+move_joints([0.3, -1.9, 1.9, -1.57, -1.57, 0.0]);
+let up = pose(0.0, 0.0, 0.05);
+move_lin_rel(up, "base",
+             #{ zone: 0.01 });
+move_ptp([-0.4, -1.6, 1.5, -1.4, -1.57, 0.6]);
+"#;
+    let script = script_in(dir.path(), "lines.rhai", text);
+    let log = dir.path().join("lines.mcap");
+    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let events: Vec<Value> = messages(&log)
+        .into_iter()
+        .filter(|m| m.0 == "/log" && m.3["name"] == "controller")
+        .map(|m| m.3)
+        .collect();
+    let find = |what: &str| {
+        events
+            .iter()
+            .find(|e| e["message"].as_str().unwrap().starts_with(what))
+            .unwrap_or_else(|| panic!("no {what:?} in {events:?}"))
+    };
+    for (what, line) in [
+        ("move_ptp (line 3) started: ", 3),
+        ("move_ptp (line 3) finished after ", 3),
+        ("move_lin (line 5) started: ", 5),
+        ("move_lin (line 5) finished after ", 5),
+        ("move_ptp (line 7) started: ", 7),
+        ("move_ptp (line 7) finished after ", 7),
+    ] {
+        let e = find(what);
+        assert_eq!(e["line"], line, "{e}");
+        assert!(e["file"].as_str().unwrap().ends_with("lines.rhai"), "{e}");
+        assert_eq!(e["level"], 2, "{e}");
+    }
+}
+
 #[test]
 fn the_same_program_gives_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();

@@ -140,6 +140,17 @@ pub struct Sample<'a> {
     pub fk: Option<&'a FkData>,
 }
 
+/// Where in a program a command was given: plain data the caller fills in (the script
+/// layer from its call position), carried into the events of the command's motion.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Origin {
+    /// The program file (or other source name); empty if unknown.
+    pub file: String,
+    /// 1-based line and column of the call.
+    pub line: u32,
+    pub column: u32,
+}
+
 /// Things that happen, for logs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
@@ -147,11 +158,16 @@ pub enum Event {
         command: &'static str,
         description: String,
         time: Real,
+        /// Where the command was given ([`Controller::set_origin`]), if known.
+        origin: Option<Origin>,
     },
     MoveFinished {
         command: &'static str,
         time: Real,
         duration: Real,
+        /// The origin of the command whose motion finished (a blended move finishes during
+        /// the next command, and keeps its own).
+        origin: Option<Origin>,
     },
     Error {
         message: String,
@@ -220,6 +236,8 @@ pub struct Controller {
     min_clearance: Real,
     collision_step: Real,
     warnings: Vec<ControllerError>,
+    /// Where the commands now being given come from ([`Controller::set_origin`]).
+    origin: Option<Origin>,
 }
 
 /// A recorded cycle (owned), for scripts and tests.
@@ -268,8 +286,16 @@ impl Controller {
             min_clearance: 0.0,
             collision_step: DEFAULT_COLLISION_STEP,
             warnings: Vec::new(),
+            origin: None,
             model,
         }
+    }
+
+    /// Sets where the following commands come from (a script line), or clears it: their
+    /// [`Event::MoveStarted`] and [`Event::MoveFinished`] carry it. The controller only
+    /// passes it on.
+    pub fn set_origin(&mut self, origin: Option<Origin>) {
+        self.origin = origin;
     }
 
     pub fn model(&self) -> &RobotModel {
@@ -510,6 +536,7 @@ impl Controller {
             command: "wait",
             time,
             duration: n as Real * self.cycle_time,
+            origin: self.origin.clone(),
         });
         Ok(())
     }

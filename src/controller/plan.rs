@@ -9,7 +9,8 @@
 //! a linear interpolation between two in-limit values stays in limits.
 
 use super::{
-    Controller, ControllerError, Event, MoveOptions, MoveReport, PathPoint, RelFrame, Target,
+    Controller, ControllerError, Event, MoveOptions, MoveReport, Origin, PathPoint, RelFrame,
+    Target,
 };
 use crate::kinematics::ik::{
     ik_numeric, Config, Expand, IkSolution, NumericIkData, NumericIkOptions,
@@ -25,6 +26,8 @@ pub const SINGULARITY_WARNING: Real = 0.1;
 /// superposed on (or is run to its end by `flush`).
 pub(super) struct Pending {
     command: &'static str,
+    /// Where the command was given (for its `MoveFinished`).
+    origin: Option<Origin>,
     /// Remaining joint vectors, `n` per cycle.
     tail: Vec<Real>,
     /// The move's target joints (the corner).
@@ -698,10 +701,12 @@ impl Controller {
         let n = self.n();
         let dt = self.cycle_time;
         let time = self.time;
+        let origin = self.origin.clone();
         self.notify(&Event::MoveStarted {
             command: planned.command,
             description: planned.description.clone(),
             time,
+            origin: origin.clone(),
         });
         let mut samples = planned.samples;
         let mut cycles_total = samples.len() / n;
@@ -721,6 +726,7 @@ impl Controller {
                         command: p.command,
                         time,
                         duration: p.report.duration,
+                        origin: p.origin.clone(),
                     });
                 }
                 None => self.run_tail(p),
@@ -778,6 +784,7 @@ impl Controller {
         if keep < cycles_total {
             self.pending = Some(Pending {
                 command: planned.command,
+                origin,
                 tail: samples[keep * n..].to_vec(),
                 corner: planned.goal,
                 corner_tcp: planned.goal_tcp,
@@ -793,6 +800,7 @@ impl Controller {
                 command: planned.command,
                 time,
                 duration: report.duration,
+                origin,
             });
         }
         self.last_move = Some(report.clone());
@@ -866,6 +874,7 @@ impl Controller {
             command: p.command,
             time,
             duration,
+            origin: p.origin.clone(),
         });
         self.last_move = Some(MoveReport {
             duration,

@@ -541,6 +541,7 @@ mod tests {
             command,
             description: String::new(),
             time: 0.0,
+            origin: None,
         }
     }
 
@@ -549,6 +550,7 @@ mod tests {
             command,
             time: 0.0,
             duration: 0.1,
+            origin: None,
         }
     }
 

@@ -9,13 +9,13 @@
 
 use super::{fail, float_array, lift, num, num_vec, type_label, Fallible, Robot};
 use crate::capture::{Capture, CaptureObserver, SharedCapture};
-use crate::controller::{Controller, MoveOptions, RelFrame, Speeds, Target, TaughtPoint};
+use crate::controller::{Controller, MoveOptions, Origin, RelFrame, Speeds, Target, TaughtPoint};
 use crate::kinematics::ik::Config;
 use crate::log::{LogError, RecordRate, Recorder, RecorderOptions};
 use crate::math::{Pose, Real};
 use crate::motion::ProfileKind;
 use crate::script::sandbox::RobotFiles;
-use rhai::{Array, Dynamic, Engine, Map};
+use rhai::{Array, Dynamic, Engine, Map, NativeCallContext};
 use std::cell::RefCell;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -381,6 +381,32 @@ macro_rules! with_controller {
 }
 pub(crate) use with_controller;
 
+/// The script position of a native call, as the controller's plain [`Origin`].
+fn origin_of(ctx: &NativeCallContext) -> Origin {
+    let pos = ctx.call_position();
+    Origin {
+        file: ctx.call_source().unwrap_or_default().to_string(),
+        line: pos.line().unwrap_or(0) as u32,
+        column: pos.position().unwrap_or(0) as u32,
+    }
+}
+
+/// [`with_controller!`] for a motion command: the controller gets the call's script
+/// position ([`Controller::set_origin`]) for the events of this command's motion, cleared
+/// again afterwards.
+macro_rules! with_controller_at {
+    ($cell:expr, $ctx:expr, |$c:ident| $body:expr) => {{
+        let mut guard = $cell
+            .try_borrow_mut()
+            .map_err(|_| $crate::script::bindings::fail("controller busy"))?;
+        let ctl = guard.controller()?;
+        ctl.set_origin(Some($crate::script::bindings::controller::origin_of(&$ctx)));
+        let r = (|$c: &mut $crate::controller::Controller| $body)(&mut *ctl);
+        ctl.set_origin(None);
+        r
+    }};
+}
+
 /// Registers the controller functions, all sharing `cell`.
 pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
@@ -425,48 +451,60 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     // Moves: target, optional options map.
     for (name, kind) in [("move_ptp", 0), ("move_lin", 1)] {
         let c = cell.clone();
-        engine.register_fn(name, move |t: Dynamic| -> Fallible<Map> {
-            with_controller!(c, |ctl| {
-                let t = target(ctl, &t)?;
-                let r = if kind == 0 {
-                    ctl.move_ptp(&t, &MoveOptions::default())
-                } else {
-                    ctl.move_lin(&t, &MoveOptions::default())
-                };
-                Ok(report_map(&lift(r)?))
-            })
-        });
+        engine.register_fn(
+            name,
+            move |ctx: NativeCallContext, t: Dynamic| -> Fallible<Map> {
+                with_controller_at!(c, ctx, |ctl| {
+                    let t = target(ctl, &t)?;
+                    let r = if kind == 0 {
+                        ctl.move_ptp(&t, &MoveOptions::default())
+                    } else {
+                        ctl.move_lin(&t, &MoveOptions::default())
+                    };
+                    Ok(report_map(&lift(r)?))
+                })
+            },
+        );
         let c = cell.clone();
-        engine.register_fn(name, move |t: Dynamic, o: Map| -> Fallible<Map> {
-            with_controller!(c, |ctl| {
-                let t = target(ctl, &t)?;
-                let o = options(&o)?;
-                let r = if kind == 0 {
-                    ctl.move_ptp(&t, &o)
-                } else {
-                    ctl.move_lin(&t, &o)
-                };
-                Ok(report_map(&lift(r)?))
-            })
-        });
+        engine.register_fn(
+            name,
+            move |ctx: NativeCallContext, t: Dynamic, o: Map| -> Fallible<Map> {
+                with_controller_at!(c, ctx, |ctl| {
+                    let t = target(ctl, &t)?;
+                    let o = options(&o)?;
+                    let r = if kind == 0 {
+                        ctl.move_ptp(&t, &o)
+                    } else {
+                        ctl.move_lin(&t, &o)
+                    };
+                    Ok(report_map(&lift(r)?))
+                })
+            },
+        );
     }
     let c = cell.clone();
-    engine.register_fn("move_joints", move |q: Array| -> Fallible<Map> {
-        with_controller!(c, |ctl| Ok(report_map(&lift(
-            ctl.move_joints(&num_vec(&q, "joints")?, &MoveOptions::default())
-        )?)))
-    });
+    engine.register_fn(
+        "move_joints",
+        move |ctx: NativeCallContext, q: Array| -> Fallible<Map> {
+            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
+                ctl.move_joints(&num_vec(&q, "joints")?, &MoveOptions::default())
+            )?)))
+        },
+    );
     let c = cell.clone();
-    engine.register_fn("move_joints", move |q: Array, o: Map| -> Fallible<Map> {
-        with_controller!(c, |ctl| Ok(report_map(&lift(
-            ctl.move_joints(&num_vec(&q, "joints")?, &options(&o)?)
-        )?)))
-    });
+    engine.register_fn(
+        "move_joints",
+        move |ctx: NativeCallContext, q: Array, o: Map| -> Fallible<Map> {
+            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
+                ctl.move_joints(&num_vec(&q, "joints")?, &options(&o)?)
+            )?)))
+        },
+    );
     let c = cell.clone();
     engine.register_fn(
         "move_circ",
-        move |via: Dynamic, t: Dynamic| -> Fallible<Map> {
-            with_controller!(c, |ctl| {
+        move |ctx: NativeCallContext, via: Dynamic, t: Dynamic| -> Fallible<Map> {
+            with_controller_at!(c, ctx, |ctl| {
                 let (via, t) = (target(ctl, &via)?, target(ctl, &t)?);
                 Ok(report_map(&lift(ctl.move_circ(
                     &via,
@@ -479,8 +517,8 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn(
         "move_circ",
-        move |via: Dynamic, t: Dynamic, o: Map| -> Fallible<Map> {
-            with_controller!(c, |ctl| {
+        move |ctx: NativeCallContext, via: Dynamic, t: Dynamic, o: Map| -> Fallible<Map> {
+            with_controller_at!(c, ctx, |ctl| {
                 let (via, t) = (target(ctl, &via)?, target(ctl, &t)?);
                 Ok(report_map(&lift(ctl.move_circ(&via, &t, &options(&o)?))?))
             })
@@ -498,9 +536,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn(
         "move_lin_rel",
-        move |offset: Pose, frame: &str| -> Fallible<Map> {
+        move |ctx: NativeCallContext, offset: Pose, frame: &str| -> Fallible<Map> {
             let f = rel(frame)?;
-            with_controller!(c, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
+            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
                 &offset,
                 f,
                 &MoveOptions::default()
@@ -510,9 +548,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn(
         "move_lin_rel",
-        move |offset: Pose, frame: &str, o: Map| -> Fallible<Map> {
+        move |ctx: NativeCallContext, offset: Pose, frame: &str, o: Map| -> Fallible<Map> {
             let f = rel(frame)?;
-            with_controller!(c, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
+            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
                 &offset,
                 f,
                 &options(&o)?
@@ -520,11 +558,14 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn("move_ptp_rel", move |dq: Array| -> Fallible<Map> {
-        with_controller!(c, |ctl| Ok(report_map(&lift(
-            ctl.move_ptp_rel(&num_vec(&dq, "offsets")?, &MoveOptions::default())
-        )?)))
-    });
+    engine.register_fn(
+        "move_ptp_rel",
+        move |ctx: NativeCallContext, dq: Array| -> Fallible<Map> {
+            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
+                ctl.move_ptp_rel(&num_vec(&dq, "offsets")?, &MoveOptions::default())
+            )?)))
+        },
+    );
     engine.register_fn("target", |pose: Pose, config: &str| -> Fallible<Map> {
         Config::parse(config).map_err(fail)?;
         let mut m = Map::new();
@@ -535,10 +576,13 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
 
     // Time, speeds, frames.
     let c = cell.clone();
-    engine.register_fn("wait", move |s: Dynamic| -> Fallible<()> {
-        let s = num(&s, "wait: seconds")?;
-        with_controller!(c, |ctl| lift(ctl.wait(s)))
-    });
+    engine.register_fn(
+        "wait",
+        move |ctx: NativeCallContext, s: Dynamic| -> Fallible<()> {
+            let s = num(&s, "wait: seconds")?;
+            with_controller_at!(c, ctx, |ctl| lift(ctl.wait(s)))
+        },
+    );
     let c = cell.clone();
     engine.register_fn("speed", move |p: Dynamic| -> Fallible<()> {
         let p = num(&p, "speed: percent")?;
