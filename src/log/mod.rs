@@ -857,24 +857,40 @@ impl Recorder {
                 .collect();
             self.write_static(t)?;
         }
-        let mut path = Entity::new(t, format!("tcp_path/{}", self.path_segments));
+        // The path by hand (it is written 10 times a second): the same fields serde writes
+        // for an `Entity` with one line strip, points to 6 decimals.
+        self.begin();
+        let b = &mut self.batch.data;
+        b.extend_from_slice(b"{\"deletions\":[],\"entities\":[{\"timestamp\":");
+        json::stamp(b, t);
+        b.extend_from_slice(b",\"frame_id\":\"world\",\"id\":\"tcp_path/");
+        json::uint(b, self.path_segments);
+        b.extend_from_slice(
+            b"\",\"lifetime\":{\"sec\":0,\"nsec\":0},\"frame_locked\":false,\"cubes\":[],\
+              \"cylinders\":[],\"spheres\":[],\"lines\":[{\"type\":0,\"pose\":{\"position\":\
+              {\"x\":0,\"y\":0,\"z\":0},\"orientation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}},\
+              \"thickness\":2,\"scale_invariant\":true,\"points\":[",
+        );
+        for (i, p) in self.path_points.iter().enumerate() {
+            if i > 0 {
+                b.push(b',');
+            }
+            json::vec3(b, p);
+        }
+        b.extend_from_slice(b"],\"color\":{\"r\":");
+        json::float(b, PATH_COLOR.r);
+        b.extend_from_slice(b",\"g\":");
+        json::float(b, PATH_COLOR.g);
+        b.extend_from_slice(b",\"b\":");
+        json::float(b, PATH_COLOR.b);
+        b.extend_from_slice(b",\"a\":");
+        json::float(b, PATH_COLOR.a);
+        b.extend_from_slice(b"}}],\"triangles\":[]}]}");
         self.path_segments += 1;
-        path.lines.push(Line {
-            kind: 0,
-            pose: pose_msg(&Pose::identity()),
-            thickness: 2.0,
-            scale_invariant: true,
-            points: self.path_points.iter().map(v3).collect(),
-            color: PATH_COLOR,
-        });
         if let Some(&last) = self.path_points.last() {
             self.path_points.clear();
             self.path_points.push(last);
         }
-        self.encode(&SceneMsg {
-            deletions: Vec::new(),
-            entities: vec![path],
-        })?;
         self.put(self.channels.scene, t)
     }
 
