@@ -2,11 +2,13 @@
 //! runs on a thread of its own, fed batches of messages the recorder has already encoded.
 //!
 //! Why: per recorded cycle the mcap writer and its LZ4 stream cost more than everything
-//! else of the recording together (about 16k of 25k instructions per cycle in
-//! `cargo bench --bench controller`: each message reaches the compressor as seven small
-//! writes, and each small write costs a few hundred instructions in liblz4's frame layer).
-//! Encoding stays on the controller's thread, so the bytes and their order are exactly what
-//! a single thread would write: the file does not depend on the scheduling.
+//! else of the recording together (about 15k of 23k instructions per cycle in
+//! `cargo bench --bench controller`, by callgrind: each message reaches the compressor as
+//! seven small writes, each costing a few hundred instructions in liblz4's frame layer, and
+//! the compression itself). On a machine with a free second core the two halves run side by
+//! side; the total work is the same. Encoding stays on the controller's thread, so the bytes
+//! and their order are exactly what a single thread would write: the file does not depend on
+//! the scheduling.
 //!
 //! **Crash safety.** A batch is handed over whenever the recorder closes a chunk (every
 //! [`super::RecorderOptions::flush_every`] simulated seconds) through a rendezvous channel:
