@@ -30,13 +30,13 @@ const FIXED_LIMIT: Real = 1e12;
 /// of fixed size at the end of `out`, cut to length afterwards.
 #[inline]
 pub fn float(out: &mut Vec<u8>, v: Real) {
-    if !(v.abs() < FIXED_LIMIT) {
-        if v.is_finite() {
-            let mut b = zmij::Buffer::new();
-            out.extend_from_slice(b.format_finite(v).as_bytes());
-        } else {
-            out.extend_from_slice(b"null");
-        }
+    if !v.is_finite() {
+        out.extend_from_slice(b"null");
+        return;
+    }
+    if v.abs() >= FIXED_LIMIT {
+        let mut b = zmij::Buffer::new();
+        out.extend_from_slice(b.format_finite(v).as_bytes());
         return;
     }
     let n = round_half_away(v * SCALE);
