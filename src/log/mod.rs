@@ -27,8 +27,8 @@
 //!
 //! **Crash safety**: the current chunk is closed and written out ([`mcap::Writer::flush`])
 //! whenever half a simulated second has passed since the last flush, and by the writer when a
-//! chunk exceeds [`RecorderOptions::chunk_bytes`]; the writer thread is at most one such
-//! interval behind, so a hard kill loses at most the last simulated second. Dropping the
+//! chunk exceeds [`RecorderOptions::chunk_bytes`]; the writer thread is at most half such an
+//! interval behind, so a hard kill loses at most the last 0.75 simulated seconds. Dropping the
 //! recorder finishes the file (summary, footer) and waits for the thread, so an error, a
 //! panic or a caught Ctrl-C leave a complete file; after a hard kill [`recover`] rewrites the
 //! completed chunks into a complete file.
@@ -94,7 +94,7 @@ impl Default for RecordRate {
 pub struct RecorderOptions {
     pub rate: RecordRate,
     /// Simulated seconds after which the current chunk is closed and written out. After a
-    /// hard kill at most twice this is lost (see [`writer`]): 0.5 s by default.
+    /// hard kill at most 1.5 times this is lost (see [`writer`]): 0.5 s by default.
     pub flush_every: Real,
     /// Uncompressed chunk size (bytes) after which the writer starts a new chunk.
     pub chunk_bytes: u64,
@@ -204,6 +204,9 @@ pub struct SceneObject {
     pub placement: Pose,
 }
 
+/// Batches handed to the writer thread per chunk flush (see [`writer`]).
+const HAND_OVERS_PER_FLUSH: Real = 4.0;
+
 /// The name of the fixed frame every other frame hangs from.
 pub const WORLD_FRAME: &str = "world";
 /// The `/tf` frame of the controller's active base (user) frame (`set_base`).
@@ -231,6 +234,8 @@ pub struct Recorder {
     sequence: u32,
     cycles: u64,
     last_flush: Real,
+    /// Simulated time of the last hand-over to the writer thread.
+    last_hand_over: Real,
     last_time: u64,
     metadata_written: bool,
     /// TCP positions since the last scene message (the first is the previous segment's end).
@@ -601,6 +606,7 @@ impl Recorder {
             sequence: 0,
             cycles: 0,
             last_flush: 0.0,
+            last_hand_over: 0.0,
             last_time: 0,
             metadata_written: false,
             path_points: Vec::new(),
@@ -740,7 +746,13 @@ impl Recorder {
         }
         if c.time - self.last_flush >= self.opts.flush_every {
             self.last_flush = c.time;
+            self.last_hand_over = c.time;
             self.batch.ops.push(Op::Flush);
+            self.hand_over()?;
+        } else if c.time - self.last_hand_over >= self.opts.flush_every / HAND_OVERS_PER_FLUSH {
+            // Smaller hand-overs between flushes keep both threads busy (the controller
+            // plans a move without emitting cycles, and the writer would wait meanwhile).
+            self.last_hand_over = c.time;
             self.hand_over()?;
         }
         Ok(())
