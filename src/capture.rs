@@ -1,13 +1,13 @@
-//! The adapter between the controller and the recorder: a [`CycleObserver`] that computes
-//! every link frame of each cycle with [`forward_kinematics`] and feeds plain data to
-//! [`crate::log::Recorder`] (only on the cycles that write frames). It is the only module
-//! that knows both layers.
+//! The adapter between the controller and the recorder: a [`CycleObserver`] that takes
+//! every link frame of each cycle from the controller's forward kinematics
+//! ([`Sample::fk`]) and feeds plain data to [`crate::log::Recorder`] (only on the cycles
+//! that write frames). It is the only module that knows both layers.
 //!
 //! A [`Capture`] lives in a shared slot ([`SharedCapture`]): the controller's observer, the
 //! script's `print` hook and `stop_log()` all reach it there; emptying the slot drops the
 //! recorder, which finishes the file.
 
-use crate::controller::{CycleObserver, Event, Sample};
+use crate::controller::{CycleObserver, Event, Origin, Sample};
 use crate::kinematics::{forward_kinematics, FkData};
 use crate::log::{
     CycleData, Level, LogError, NamedFrame, Recorder, RecordingInfo, SceneObject, SceneShape,
@@ -124,17 +124,24 @@ impl Capture {
         let Some(k) = self.kin.as_mut() else {
             return;
         };
-        // Link frames only for the cycles that write /tf or /scene.
+        // Link frames only for the cycles that write /tf or /scene: the controller's own
+        // forward kinematics of this cycle, else computed here.
         if self.recorder.next_cycle_needs_frames() {
-            if forward_kinematics(&k.model, &mut k.fk, s.q).is_err() {
-                return;
-            }
+            let fk = match s.fk {
+                Some(fk) => fk,
+                None => {
+                    if forward_kinematics(&k.model, &mut k.fk, s.q).is_err() {
+                        return;
+                    }
+                    &k.fk
+                }
+            };
             let n = k.frames.len();
             k.frames[0].world_from_frame = k.model.base;
-            for (f, p) in k.frames[1..n - 2].iter_mut().zip(&k.fk.world_from_link) {
+            for (f, p) in k.frames[1..n - 2].iter_mut().zip(&fk.world_from_link) {
                 f.world_from_frame = *p;
             }
-            k.frames[n - 2].world_from_frame = k.fk.world_from_flange;
+            k.frames[n - 2].world_from_frame = fk.world_from_flange;
             k.frames[n - 1].world_from_frame = s.world_from_tcp;
         }
         let dt = s.time - self.time;
@@ -223,26 +230,34 @@ impl Capture {
                 command,
                 description,
                 time,
-            } => self.recorder.log(
-                *time,
-                Level::Info,
-                "controller",
-                &format!("{command} started: {description}"),
-                "",
-                0,
-            ),
+                origin,
+            } => {
+                let (file, line, at) = self.origin_fields(origin.as_ref());
+                self.recorder.log(
+                    *time,
+                    Level::Info,
+                    "controller",
+                    &format!("{command}{at} started: {description}"),
+                    &file,
+                    line,
+                )
+            }
             Event::MoveFinished {
                 command,
                 time,
                 duration,
-            } => self.recorder.log(
-                *time,
-                Level::Info,
-                "controller",
-                &format!("{command} finished after {duration:.3} s"),
-                "",
-                0,
-            ),
+                origin,
+            } => {
+                let (file, line, at) = self.origin_fields(origin.as_ref());
+                self.recorder.log(
+                    *time,
+                    Level::Info,
+                    "controller",
+                    &format!("{command}{at} finished after {duration:.3} s"),
+                    &file,
+                    line,
+                )
+            }
             Event::Error { message, time } => {
                 self.recorder
                     .log(*time, Level::Error, "controller", message, "", 0)
@@ -268,6 +283,22 @@ impl Capture {
             }
         };
         self.keep(r);
+    }
+
+    /// `foxglove.Log`'s `file` and `line` for a command given at `origin` (the recording's
+    /// script if the origin names no file; 0 for no line), and the message's " (line N)".
+    fn origin_fields(&self, origin: Option<&Origin>) -> (String, u32, String) {
+        match origin {
+            Some(o) if o.line > 0 => {
+                let file = if o.file.is_empty() {
+                    self.info.script.clone()
+                } else {
+                    o.file.clone()
+                };
+                (file, o.line, format!(" (line {})", o.line))
+            }
+            _ => (String::new(), 0, String::new()),
+        }
     }
 
     /// A line of script output (or an error) at the current simulated time.

@@ -135,6 +135,20 @@ pub struct Sample<'a> {
     pub world_from_base: Pose,
     /// The cell, if any (observers cache against [`World::revision`]).
     pub world: Option<&'a World>,
+    /// Every link frame of this cycle (the forward kinematics `world_from_tcp` came from;
+    /// its `world_from_tcp` is without the tool correction), `None` if it failed.
+    pub fk: Option<&'a FkData>,
+}
+
+/// Where in a program a command was given: plain data the caller fills in (the script
+/// layer from its call position), carried into the events of the command's motion.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Origin {
+    /// The program file (or other source name); empty if unknown.
+    pub file: String,
+    /// 1-based line and column of the call.
+    pub line: u32,
+    pub column: u32,
 }
 
 /// Things that happen, for logs.
@@ -144,11 +158,16 @@ pub enum Event {
         command: &'static str,
         description: String,
         time: Real,
+        /// Where the command was given ([`Controller::set_origin`]), if known.
+        origin: Option<Origin>,
     },
     MoveFinished {
         command: &'static str,
         time: Real,
         duration: Real,
+        /// The origin of the command whose motion finished (a blended move finishes during
+        /// the next command, and keeps its own).
+        origin: Option<Origin>,
     },
     Error {
         message: String,
@@ -217,6 +236,8 @@ pub struct Controller {
     min_clearance: Real,
     collision_step: Real,
     warnings: Vec<ControllerError>,
+    /// Where the commands now being given come from ([`Controller::set_origin`]).
+    origin: Option<Origin>,
 }
 
 /// A recorded cycle (owned), for scripts and tests.
@@ -265,8 +286,16 @@ impl Controller {
             min_clearance: 0.0,
             collision_step: DEFAULT_COLLISION_STEP,
             warnings: Vec::new(),
+            origin: None,
             model,
         }
+    }
+
+    /// Sets where the following commands come from (a script line), or clears it: their
+    /// [`Event::MoveStarted`] and [`Event::MoveFinished`] carry it. The controller only
+    /// passes it on.
+    pub fn set_origin(&mut self, origin: Option<Origin>) {
+        self.origin = origin;
     }
 
     pub fn model(&self) -> &RobotModel {
@@ -507,6 +536,7 @@ impl Controller {
             command: "wait",
             time,
             duration: n as Real * self.cycle_time,
+            origin: self.origin.clone(),
         });
         Ok(())
     }
@@ -832,8 +862,12 @@ impl Controller {
         if self.observers.is_empty() && self.recording.is_none() {
             return;
         }
-        let q = self.q.clone();
-        let world = self.world_tcp_of(&q).unwrap_or_else(|_| Pose::identity());
+        let fk_ok = forward_kinematics(&self.model, &mut self.fk, &self.q).is_ok();
+        let world = if fk_ok {
+            self.fk.world_from_tcp * self.tool_correction
+        } else {
+            Pose::identity()
+        };
         let sample = Sample {
             time: self.time,
             q: &self.q,
@@ -842,6 +876,7 @@ impl Controller {
             world_from_tcp: world,
             world_from_base: self.base,
             world: self.world.as_ref(),
+            fk: fk_ok.then_some(&self.fk),
         };
         for o in &mut self.observers {
             o.cycle(&sample);

@@ -22,15 +22,21 @@
 //! obstacles, the attached object, taught points, collision markers), written when they
 //! change. Numbers on the per-cycle channels are rounded to 6 decimals (1 µm, 1 µrad).
 //!
+//! **Threads**: messages are encoded here, on the caller's thread, and written by a thread
+//! that owns the [`mcap::Writer`] (see [`writer`]); the bytes do not depend on it.
+//!
 //! **Crash safety**: the current chunk is closed and written out ([`mcap::Writer::flush`])
-//! whenever one simulated second has passed since the last flush, and by the writer when a
-//! chunk exceeds [`RecorderOptions::chunk_bytes`]. Dropping the recorder finishes the file
-//! (summary, footer), so an error, a panic or a caught Ctrl-C leave a complete file; after a
-//! hard kill [`recover`] rewrites the completed chunks into a complete file.
+//! whenever half a simulated second has passed since the last flush, and by the writer when a
+//! chunk exceeds [`RecorderOptions::chunk_bytes`]; the writer thread is at most half such an
+//! interval behind, so a hard kill loses at most the last 0.75 simulated seconds. Dropping the
+//! recorder finishes the file (summary, footer) and waits for the thread, so an error, a
+//! panic or a caught Ctrl-C leave a complete file; after a hard kill [`recover`] rewrites the
+//! completed chunks into a complete file.
 
 mod json;
 mod read;
 mod schemas;
+mod writer;
 
 pub use read::{export_csv, info, recover, ChannelInfo, FileInfo, Recovered};
 
@@ -40,6 +46,7 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use writer::{Background, Batch, Op};
 
 /// Errors of the recording layer.
 #[derive(Debug, thiserror::Error)]
@@ -86,7 +93,8 @@ impl Default for RecordRate {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderOptions {
     pub rate: RecordRate,
-    /// Simulated seconds after which the current chunk is closed and written out.
+    /// Simulated seconds after which the current chunk is closed and written out. After a
+    /// hard kill at most 1.5 times this is lost (see [`writer`]): 0.5 s by default.
     pub flush_every: Real,
     /// Uncompressed chunk size (bytes) after which the writer starts a new chunk.
     pub chunk_bytes: u64,
@@ -110,7 +118,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         RecorderOptions {
             rate: RecordRate::default(),
-            flush_every: 1.0,
+            flush_every: 0.5,
             chunk_bytes: 1 << 20,
             compression: Compression::default(),
         }
@@ -196,6 +204,9 @@ pub struct SceneObject {
     pub placement: Pose,
 }
 
+/// Batches handed to the writer thread per chunk flush (see [`writer`]).
+const HAND_OVERS_PER_FLUSH: Real = 4.0;
+
 /// The name of the fixed frame every other frame hangs from.
 pub const WORLD_FRAME: &str = "world";
 /// The `/tf` frame of the controller's active base (user) frame (`set_base`).
@@ -213,12 +224,18 @@ struct Channels {
 /// Writes one MCAP file. Dropping it finishes the file.
 pub struct Recorder {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    /// The thread that owns the mcap writer ([`writer`]).
+    out: Background,
+    /// What the thread gets next: the messages encoded since the last hand-over.
+    batch: Batch,
+    finished: bool,
     channels: Channels,
     opts: RecorderOptions,
     sequence: u32,
     cycles: u64,
     last_flush: Real,
+    /// Simulated time of the last hand-over to the writer thread.
+    last_hand_over: Real,
     last_time: u64,
     metadata_written: bool,
     /// TCP positions since the last scene message (the first is the previous segment's end).
@@ -236,7 +253,8 @@ pub struct Recorder {
     attached: Option<SceneObject>,
     /// Collision markers: the contact point and the two bodies.
     contacts: Vec<(Vec3, String)>,
-    buf: Vec<u8>,
+    /// Where the message being encoded starts in the batch's data.
+    msg_start: usize,
 }
 
 fn ns(time: Real) -> u64 {
@@ -533,6 +551,10 @@ impl Recorder {
             .compression(compression)
             .compression_level(level)
             .compression_threads(0)
+            // An LZ4 frame carries a checksum of its uncompressed content (xxHash32, checked
+            // by liblz4 when it decompresses), so the chunk's own CRC of the same bytes would be a
+            // second pass over them for nothing; zstd frames and plain chunks keep the CRC.
+            .calculate_chunk_crcs(opts.compression != Compression::Lz4)
             .chunk_size(Some(opts.chunk_bytes))
             .profile("")
             .create(BufWriter::new(file))
@@ -570,14 +592,21 @@ impl Recorder {
         r.joints_every = r.joints_every.max(1);
         r.tf_every = r.tf_every.max(1);
         r.scene_every = r.scene_every.max(1);
+        let out = Background::spawn(writer).map_err(|source| LogError::Create {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(Recorder {
             path: path.to_path_buf(),
-            writer: Some(writer),
+            out,
+            batch: Batch::default(),
+            finished: false,
             channels,
             opts,
             sequence: 0,
             cycles: 0,
             last_flush: 0.0,
+            last_hand_over: 0.0,
             last_time: 0,
             metadata_written: false,
             path_points: Vec::new(),
@@ -589,7 +618,7 @@ impl Recorder {
             obstacles: Vec::new(),
             attached: None,
             contacts: Vec::new(),
-            buf: Vec::with_capacity(4096),
+            msg_start: 0,
         })
     }
 
@@ -627,44 +656,64 @@ impl Recorder {
             name: "robosim".to_string(),
             metadata: m,
         };
-        let r = self.writer_mut()?.write_metadata(&record);
-        r.map_err(|e| self.werr(e))
+        self.check_open()?;
+        self.batch.ops.push(Op::Metadata(record));
+        Ok(())
     }
 
-    fn writer_mut(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>, LogError> {
-        match self.writer.as_mut() {
-            Some(w) => Ok(w),
-            None => Err(LogError::Write {
-                path: self.path.clone(),
-                message: "the recording is finished".to_string(),
-            }),
+    fn check_open(&self) -> Result<(), LogError> {
+        if self.finished {
+            return Err(self.werr("the recording is finished"));
         }
+        Ok(())
     }
 
-    /// Writes `self.buf` as a message on `channel` at `time` (ns). Times never go backwards.
+    /// Starts a message: its data is what follows in the batch.
+    fn begin(&mut self) {
+        self.msg_start = self.batch.data.len();
+    }
+
+    /// Queues the bytes written to the batch since [`Recorder::begin`] as a message on
+    /// `channel` at `time` (ns). Times never go backwards. A full batch (`chunk_bytes`) goes
+    /// to the writer thread at once.
     fn put(&mut self, channel: u16, time: u64) -> Result<(), LogError> {
+        if let Err(e) = self.check_open() {
+            self.batch.data.truncate(self.msg_start);
+            return Err(e);
+        }
         let time = time.max(self.last_time);
         self.last_time = time;
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
+        self.batch.ops.push(Op::Message {
+            channel,
             sequence: self.sequence,
-            log_time: time,
-            publish_time: time,
-        };
+            time,
+            len: self.batch.data.len() - self.msg_start,
+        });
         self.sequence = self.sequence.wrapping_add(1);
-        let Some(w) = self.writer.as_mut() else {
-            return Err(self.werr("the recording is finished"));
-        };
-        let r = w.write_to_known_channel(&header, &self.buf);
+        if self.batch.data.len() as u64 >= self.opts.chunk_bytes {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+
+    /// Sends the batch to the writer thread (waiting while it writes the previous one).
+    fn hand_over(&mut self) -> Result<(), LogError> {
+        let next = self.out.spare().unwrap_or_else(|| Batch {
+            ops: Vec::with_capacity(self.batch.ops.len()),
+            data: Vec::with_capacity(self.batch.data.len()),
+        });
+        let batch = std::mem::replace(&mut self.batch, next);
+        let r = self.out.send(batch);
         r.map_err(|e| self.werr(e))
     }
 
     fn encode<T: Serialize>(&mut self, msg: &T) -> Result<(), LogError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|e| LogError::Write {
-            path: self.path.clone(),
-            message: e.to_string(),
-        })
+        self.begin();
+        if let Err(e) = serde_json::to_writer(&mut self.batch.data, msg) {
+            self.batch.data.truncate(self.msg_start);
+            return Err(self.werr(e));
+        }
+        Ok(())
     }
 
     /// Whether the next [`Recorder::cycle`] writes `/tf` or `/scene` (and so needs frames).
@@ -697,16 +746,22 @@ impl Recorder {
         }
         if c.time - self.last_flush >= self.opts.flush_every {
             self.last_flush = c.time;
-            let r = self.writer_mut()?.flush();
-            r.map_err(|e| self.werr(e))?;
+            self.last_hand_over = c.time;
+            self.batch.ops.push(Op::Flush);
+            self.hand_over()?;
+        } else if c.time - self.last_hand_over >= self.opts.flush_every / HAND_OVERS_PER_FLUSH {
+            // Smaller hand-overs between flushes keep both threads busy (the controller
+            // plans a move without emitting cycles, and the writer would wait meanwhile).
+            self.last_hand_over = c.time;
+            self.hand_over()?;
         }
         Ok(())
     }
 
-    /// `/joint_states` into `self.buf` (hand-written JSON, see [`json`]).
+    /// `/joint_states` into the batch (hand-written JSON, see [`json`]).
     fn write_joints(&mut self, t: u64, c: &CycleData<'_>) -> Result<(), LogError> {
-        let b = &mut self.buf;
-        b.clear();
+        self.begin();
+        let b = &mut self.batch.data;
         b.extend_from_slice(b"{\"timestamp\":");
         json::stamp(b, t);
         if self.names_due {
@@ -729,10 +784,10 @@ impl Recorder {
         Ok(())
     }
 
-    /// `/tcp` into `self.buf`.
+    /// `/tcp` into the batch.
     fn write_tcp(&mut self, t: u64, c: &CycleData<'_>) {
-        let b = &mut self.buf;
-        b.clear();
+        self.begin();
+        let b = &mut self.batch.data;
         b.extend_from_slice(b"{\"timestamp\":");
         json::stamp(b, t);
         b.extend_from_slice(b",\"frame_id\":\"world\",\"position\":");
@@ -746,11 +801,11 @@ impl Recorder {
         b.push(b'}');
     }
 
-    /// `/tf` into `self.buf`: the chain, each frame relative to the one before, then the
+    /// `/tf` into the batch: the chain, each frame relative to the one before, then the
     /// taught points (and user frames) relative to the world.
     fn write_tf(&mut self, t: u64, frames: &[NamedFrame], user_base: &Pose) {
-        let b = &mut self.buf;
-        b.clear();
+        self.begin();
+        let b = &mut self.batch.data;
         b.extend_from_slice(b"{\"transforms\":[");
         let mut first = true;
         let mut one = |b: &mut Vec<u8>, parent: &str, child: &str, rel: &Pose| {
@@ -814,24 +869,40 @@ impl Recorder {
                 .collect();
             self.write_static(t)?;
         }
-        let mut path = Entity::new(t, format!("tcp_path/{}", self.path_segments));
+        // The path by hand (it is written 10 times a second): the same fields serde writes
+        // for an `Entity` with one line strip, points to 6 decimals.
+        self.begin();
+        let b = &mut self.batch.data;
+        b.extend_from_slice(b"{\"deletions\":[],\"entities\":[{\"timestamp\":");
+        json::stamp(b, t);
+        b.extend_from_slice(b",\"frame_id\":\"world\",\"id\":\"tcp_path/");
+        json::uint(b, self.path_segments);
+        b.extend_from_slice(
+            b"\",\"lifetime\":{\"sec\":0,\"nsec\":0},\"frame_locked\":false,\"cubes\":[],\
+              \"cylinders\":[],\"spheres\":[],\"lines\":[{\"type\":0,\"pose\":{\"position\":\
+              {\"x\":0,\"y\":0,\"z\":0},\"orientation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}},\
+              \"thickness\":2,\"scale_invariant\":true,\"points\":[",
+        );
+        for (i, p) in self.path_points.iter().enumerate() {
+            if i > 0 {
+                b.push(b',');
+            }
+            json::vec3(b, p);
+        }
+        b.extend_from_slice(b"],\"color\":{\"r\":");
+        json::float(b, PATH_COLOR.r);
+        b.extend_from_slice(b",\"g\":");
+        json::float(b, PATH_COLOR.g);
+        b.extend_from_slice(b",\"b\":");
+        json::float(b, PATH_COLOR.b);
+        b.extend_from_slice(b",\"a\":");
+        json::float(b, PATH_COLOR.a);
+        b.extend_from_slice(b"}}],\"triangles\":[]}]}");
         self.path_segments += 1;
-        path.lines.push(Line {
-            kind: 0,
-            pose: pose_msg(&Pose::identity()),
-            thickness: 2.0,
-            scale_invariant: true,
-            points: self.path_points.iter().map(v3).collect(),
-            color: PATH_COLOR,
-        });
         if let Some(&last) = self.path_points.last() {
             self.path_points.clear();
             self.path_points.push(last);
         }
-        self.encode(&SceneMsg {
-            deletions: Vec::new(),
-            entities: vec![path],
-        })?;
         self.put(self.channels.scene, t)
     }
 
@@ -993,9 +1064,9 @@ impl Recorder {
     }
 
     fn finish_inner(&mut self) -> Result<(), LogError> {
-        let Some(mut w) = self.writer.take() else {
+        if self.finished {
             return Ok(());
-        };
+        }
         if !self.metadata_written {
             self.metadata_written = true;
             let record = mcap::records::Metadata {
@@ -1005,12 +1076,19 @@ impl Recorder {
                     env!("CARGO_PKG_VERSION").to_string(),
                 )]),
             };
-            w.write_metadata(&record).map_err(|e| self.werr(e))?;
+            self.batch.ops.push(Op::Metadata(record));
         }
-        w.finish().map_err(|e| self.werr(e))?;
-        let buf = w.into_inner();
-        buf.into_inner().map_err(|e| self.werr(e.error()))?;
-        Ok(())
+        self.finished = true;
+        let sent = if self.batch.is_empty() {
+            Ok(())
+        } else {
+            let batch = std::mem::take(&mut self.batch);
+            self.out.send(batch)
+        };
+        // The thread's own result (summary, footer, the file flushed) comes first: it names
+        // the first write error.
+        let done = self.out.finish();
+        done.and(sent).map_err(|e| self.werr(e))
     }
 }
 

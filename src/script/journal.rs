@@ -532,6 +532,7 @@ mod tests {
             world_from_tcp: Pose::identity(),
             world_from_base: Pose::identity(),
             world: None,
+            fk: None,
         });
     }
 
@@ -540,6 +541,7 @@ mod tests {
             command,
             description: String::new(),
             time: 0.0,
+            origin: None,
         }
     }
 
@@ -548,6 +550,7 @@ mod tests {
             command,
             time: 0.0,
             duration: 0.1,
+            origin: None,
         }
     }
 
