@@ -419,6 +419,12 @@ fn help_shows_signatures_and_descriptions() {
         "{o}"
     );
     assert!(o.contains("straight TCP line"), "{o}");
+    // The motion commands name their parameters (not `_: Dynamic`).
+    assert!(
+        o.contains("move_lin(target: joints|Pose|point|target(), opts: map) -> map"),
+        "{o}"
+    );
+    assert!(!o.contains("_: "), "{o}");
     assert!(o.contains(":save FILE.rhai"), "{o}");
     assert!(out.status.success());
 }

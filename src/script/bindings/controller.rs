@@ -7,7 +7,7 @@
 //! `try { } catch (e) { }`) at the position of the command; the robot stays at its last
 //! valid state.
 
-use super::{fail, float_array, lift, num, num_vec, type_label, Fallible, Robot};
+use super::{fail, float_array, lift, num, num_vec, reg, type_label, Fallible, Robot};
 use crate::capture::{Capture, CaptureObserver, SharedCapture};
 use crate::controller::{Controller, MoveOptions, Origin, RelFrame, Speeds, Target, TaughtPoint};
 use crate::kinematics::ik::Config;
@@ -451,8 +451,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     // Moves: target, optional options map.
     for (name, kind) in [("move_ptp", 0), ("move_lin", 1)] {
         let c = cell.clone();
-        engine.register_fn(
+        reg!(
+            engine,
             name,
+            ["target: joints|Pose|point|target()", "map"],
             move |ctx: NativeCallContext, t: Dynamic| -> Fallible<Map> {
                 with_controller_at!(c, ctx, |ctl| {
                     let t = target(ctl, &t)?;
@@ -466,8 +468,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             },
         );
         let c = cell.clone();
-        engine.register_fn(
+        reg!(
+            engine,
             name,
+            ["target: joints|Pose|point|target()", "opts: map", "map"],
             move |ctx: NativeCallContext, t: Dynamic, o: Map| -> Fallible<Map> {
                 with_controller_at!(c, ctx, |ctl| {
                     let t = target(ctl, &t)?;
@@ -483,8 +487,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         );
     }
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "move_joints",
+        ["joints: array (rad, m)", "map"],
         move |ctx: NativeCallContext, q: Array| -> Fallible<Map> {
             with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
                 ctl.move_joints(&num_vec(&q, "joints")?, &MoveOptions::default())
@@ -492,8 +498,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "move_joints",
+        ["joints: array (rad, m)", "opts: map", "map"],
         move |ctx: NativeCallContext, q: Array, o: Map| -> Fallible<Map> {
             with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
                 ctl.move_joints(&num_vec(&q, "joints")?, &options(&o)?)
@@ -501,8 +509,14 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "move_circ",
+        [
+            "via: joints|Pose|point",
+            "target: joints|Pose|point|target()",
+            "map"
+        ],
         move |ctx: NativeCallContext, via: Dynamic, t: Dynamic| -> Fallible<Map> {
             with_controller_at!(c, ctx, |ctl| {
                 let (via, t) = (target(ctl, &via)?, target(ctl, &t)?);
@@ -515,8 +529,15 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "move_circ",
+        [
+            "via: joints|Pose|point",
+            "target: joints|Pose|point|target()",
+            "opts: map",
+            "map"
+        ],
         move |ctx: NativeCallContext, via: Dynamic, t: Dynamic, o: Map| -> Fallible<Map> {
             with_controller_at!(c, ctx, |ctl| {
                 let (via, t) = (target(ctl, &via)?, target(ctl, &t)?);
@@ -534,8 +555,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         }
     };
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "move_lin_rel",
+        ["offset: Pose", "frame: \"base\"|\"tool\"", "map"],
         move |ctx: NativeCallContext, offset: Pose, frame: &str| -> Fallible<Map> {
             let f = rel(frame)?;
             with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
@@ -546,8 +569,15 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "move_lin_rel",
+        [
+            "offset: Pose",
+            "frame: \"base\"|\"tool\"",
+            "opts: map",
+            "map"
+        ],
         move |ctx: NativeCallContext, offset: Pose, frame: &str, o: Map| -> Fallible<Map> {
             let f = rel(frame)?;
             with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
@@ -558,8 +588,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "move_ptp_rel",
+        ["offsets: array (rad, m)", "map"],
         move |ctx: NativeCallContext, dq: Array| -> Fallible<Map> {
             with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
                 ctl.move_ptp_rel(&num_vec(&dq, "offsets")?, &MoveOptions::default())
@@ -576,8 +608,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
 
     // Time, speeds, frames.
     let c = cell.clone();
-    engine.register_fn(
+    reg!(
+        engine,
         "wait",
+        ["seconds: number", "()"],
         move |ctx: NativeCallContext, s: Dynamic| -> Fallible<()> {
             let s = num(&s, "wait: seconds")?;
             with_controller_at!(c, ctx, |ctl| lift(ctl.wait(s)))

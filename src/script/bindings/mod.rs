@@ -31,7 +31,7 @@ pub type Fallible<T> = Result<T, Box<EvalAltResult>>;
 /// Registers a function with parameter names and types for its signature:
 /// `reg!(engine, "name", ["x: number", "Ret"], closure)`.
 macro_rules! reg {
-    ($engine:expr, $name:expr, [$($param:expr),* $(,)?], $f:expr) => {
+    ($engine:expr, $name:expr, [$($param:expr),* $(,)?], $f:expr $(,)?) => {
         rhai::FuncRegistration::new($name)
             .with_params_info([$($param),*])
             .register_into_engine($engine, $f)
