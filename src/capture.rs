@@ -14,7 +14,7 @@ use crate::log::{
 };
 use crate::math::{Pose, Real, Vec3};
 use crate::model::RobotModel;
-use crate::world::{ShapeSpec, World};
+use crate::world::{Owner, RobotShape, ShapeSpec, World};
 use std::cell::RefCell;
 use std::rc::Rc;
 
@@ -90,6 +90,30 @@ impl Capture {
         self.cell_revision = None;
         self.recorder.robot_changed();
         let r = self.recorder.metadata(&self.info);
+        self.keep(r);
+    }
+
+    /// The robot's explicit collision shapes (link shapes from the robot file and the
+    /// tool's), drawn on `/scene/static` frame-locked to their link frame (the tool's to
+    /// `flange`). The capsules generated from the joint table are left out: the link
+    /// skeleton shows them.
+    pub fn robot_geometry(&mut self, model: &RobotModel, shapes: &[RobotShape], time: Real) {
+        if self.error.is_some() {
+            return;
+        }
+        let objects = shapes
+            .iter()
+            .filter(|s| !s.generated)
+            .map(|s| SceneObject {
+                name: match s.owner {
+                    Owner::Link(i) => model.joints[i].name.clone(),
+                    Owner::Tool => "flange".to_string(),
+                },
+                shape: scene_shape(&s.shape),
+                placement: s.frame_from_shape,
+            })
+            .collect();
+        let r = self.recorder.robot_geometry(time, objects);
         self.keep(r);
     }
 

@@ -630,3 +630,50 @@ fn ctrl_c_stops_robosim_check_with_a_message() {
     assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
     assert!(stdout(&o).contains("INTERRUPTED"), "{}", stdout(&o));
 }
+
+#[test]
+fn the_robots_explicit_link_and_tool_shapes_are_drawn_in_their_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = script_in(
+        dir.path(),
+        "gripper.rhai",
+        "use_robot(\"ur5_gripper\");\nmove_joints([0.3, -1.9, 1.9, -1.57, -1.57, 0.0]);\n",
+    );
+    let log = dir.path().join("gripper.mcap");
+    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let msgs = messages(&log);
+    let snapshot = &msgs.iter().rfind(|m| m.0 == "/scene/static").unwrap().3;
+    // robots/ur5_gripper.toml, by hand (mm → m): wrist_3's cylinder r 37.5, h 82.3 at
+    // z 41.15 in its own frame; the gripper body r 40, h 100 at z 50 and the +x finger
+    // 15 × 25 × 55 at (35, 0, 127.5) in the flange frame; the −x finger, given at
+    // (−35, 0, −22.5) in the TCP frame (150 mm out along the flange's z), at
+    // (−35, 0, 127.5) in the flange frame.
+    let wrist = entity(snapshot, "robot/wrist_3/shape");
+    assert_eq!(wrist["frame_id"], "wrist_3");
+    assert_eq!(wrist["frame_locked"], true);
+    let cyl = &wrist["cylinders"][0];
+    let (p, s) = (xyz(&cyl["pose"]["position"]), xyz(&cyl["size"]));
+    let close = |a: [f64; 3], b: [f64; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
+    assert!(close(p, [0.0, 0.0, 0.04115]), "{p:?}");
+    assert!(close(s, [0.075, 0.075, 0.0823]), "{s:?}");
+    let tool: Vec<&Value> = snapshot["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["id"].as_str().unwrap().starts_with("robot/flange/shape"))
+        .collect();
+    assert_eq!(tool.len(), 3, "{snapshot}");
+    assert!(tool.iter().all(|e| e["frame_id"] == "flange"));
+    let body = &tool[0]["cylinders"][0];
+    assert!(close(xyz(&body["pose"]["position"]), [0.0, 0.0, 0.05]));
+    assert!(close(xyz(&body["size"]), [0.08, 0.08, 0.1]));
+    for (e, x) in tool[1..].iter().zip([0.035, -0.035]) {
+        let cube = &e["cubes"][0];
+        assert!(
+            close(xyz(&cube["pose"]["position"]), [x, 0.0, 0.1275]),
+            "{cube}"
+        );
+        assert!(close(xyz(&cube["size"]), [0.015, 0.025, 0.055]), "{cube}");
+    }
+    // The plain UR5 has no explicit shapes: only its skeleton (see the first test).
+}

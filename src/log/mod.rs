@@ -251,6 +251,9 @@ pub struct Recorder {
     names_due: bool,
     obstacles: Vec<SceneObject>,
     attached: Option<SceneObject>,
+    /// The robot's explicit collision shapes: `name` is the frame each is drawn
+    /// frame-locked to (a link's, or `flange`), `placement` its pose there.
+    robot_geometry: Vec<SceneObject>,
     /// Collision markers: the contact point and the two bodies.
     contacts: Vec<(Vec3, String)>,
     /// Where the message being encoded starts in the batch's data.
@@ -484,6 +487,13 @@ struct LogMsg<'a> {
     line: u32,
 }
 
+/// The robot's explicit collision shapes: translucent, so the skeleton shows through.
+const ROBOT_GEOMETRY_COLOR: Color = Color {
+    r: 0.55,
+    g: 0.65,
+    b: 0.8,
+    a: 0.45,
+};
 const LINK_COLOR: Color = Color {
     r: 1.0,
     g: 0.55,
@@ -616,6 +626,7 @@ impl Recorder {
             robot_due: true,
             names_due: true,
             obstacles: Vec::new(),
+            robot_geometry: Vec::new(),
             attached: None,
             contacts: Vec::new(),
             msg_start: 0,
@@ -945,6 +956,13 @@ impl Recorder {
             }
             entities.push(e);
         }
+        for (i, o) in self.robot_geometry.iter().enumerate() {
+            let mut e = Entity::new(t, format!("robot/{}/shape{i}", o.name));
+            e.frame_id = o.name.clone();
+            e.frame_locked = true;
+            add_shape(&mut e, &o.shape, &o.placement, ROBOT_GEOMETRY_COLOR);
+            entities.push(e);
+        }
         for o in &self.obstacles {
             let mut e = Entity::new(t, format!("object/{}", o.name));
             add_shape(&mut e, &o.shape, &o.placement, OBSTACLE_COLOR);
@@ -1012,6 +1030,17 @@ impl Recorder {
     ) -> Result<(), LogError> {
         self.obstacles = obstacles;
         self.attached = attached;
+        self.write_static(ns(time))
+    }
+
+    /// The robot's explicit collision geometry (link shapes and the tool's), each in the
+    /// frame named by its `name`: drawn on `/scene/static` beside the link skeleton, at once
+    /// when it changed (the same shapes again write nothing).
+    pub fn robot_geometry(&mut self, time: Real, shapes: Vec<SceneObject>) -> Result<(), LogError> {
+        if shapes == self.robot_geometry {
+            return Ok(());
+        }
+        self.robot_geometry = shapes;
         self.write_static(ns(time))
     }
 

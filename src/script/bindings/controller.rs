@@ -100,9 +100,20 @@ impl Cell {
             return;
         };
         capture.attach(c.model(), &self.robot_file, c.time());
+        capture.robot_geometry(c.model(), c.checker().shapes(), c.time());
         if !self.observed {
             c.add_observer(Box::new(CaptureObserver(self.log.clone())));
             self.observed = true;
+        }
+    }
+
+    /// Redraws the robot's collision geometry in the recording (after the tool changed).
+    pub fn log_robot_geometry(&mut self) {
+        let (Some(c), Ok(mut slot)) = (self.controller.as_ref(), self.log.try_borrow_mut()) else {
+            return;
+        };
+        if let Some(capture) = slot.as_mut() {
+            capture.robot_geometry(c.model(), c.checker().shapes(), c.time());
         }
     }
 

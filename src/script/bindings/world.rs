@@ -147,7 +147,11 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         with_controller!(c, |ctl| {
             lift(ctl.set_tool_shapes(&shapes))?;
             lift(ctl.set_tool(p))
-        })
+        })?;
+        if let Ok(mut g) = c.try_borrow_mut() {
+            g.log_robot_geometry();
+        }
+        Ok(())
     });
     let c = cell.clone();
     engine.register_fn("robot_shapes", move || -> Fallible<Array> {
