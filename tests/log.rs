@@ -38,6 +38,15 @@ fn script_in(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// Writes `STEM.rhai` into `dir`, runs it recording at the default rate, and returns the
+/// path of `STEM.mcap`.
+fn record(dir: &Path, stem: &str, text: &str) -> PathBuf {
+    let script = script_in(dir, &format!("{stem}.rhai"), text);
+    let log = dir.join(format!("{stem}.mcap"));
+    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    log
+}
+
 fn options(log: &Path, rate: RecordRate) -> ScriptOptions {
     ScriptOptions {
         robots_dir: repo_path("robots"),
@@ -213,9 +222,7 @@ move_lin_rel(up, "base",
              #{ zone: 0.01 });
 move_ptp([-0.4, -1.6, 1.5, -1.4, -1.57, 0.6]);
 "#;
-    let script = script_in(dir.path(), "lines.rhai", text);
-    let log = dir.path().join("lines.mcap");
-    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let log = record(dir.path(), "lines", text);
     let events: Vec<Value> = messages(&log)
         .into_iter()
         .filter(|m| m.0 == "/log" && m.3["name"] == "controller")
@@ -437,9 +444,7 @@ fn sigint_stops_the_run_and_leaves_a_complete_file() {
 #[test]
 fn log_listings_stop_quietly_when_the_reader_hangs_up() {
     let dir = tempfile::tempdir().unwrap();
-    let script = script_in(dir.path(), "short.rhai", SHORT);
-    let log = dir.path().join("short.mcap");
-    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let log = record(dir.path(), "short", SHORT);
     let l = log.to_str().unwrap();
     for args in [
         vec!["log", "info", l],
@@ -463,9 +468,7 @@ fn log_listings_stop_quietly_when_the_reader_hangs_up() {
 #[test]
 fn log_info_and_export_print_counts_and_csv() {
     let dir = tempfile::tempdir().unwrap();
-    let script = script_in(dir.path(), "short.rhai", SHORT);
-    let log = dir.path().join("short.mcap");
-    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let log = record(dir.path(), "short", SHORT);
     let l = log.to_str().unwrap();
     let o = robosim(&["log", "info", l]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -540,9 +543,7 @@ fn xyz(v: &Value) -> [f64; 3] {
 #[test]
 fn the_cell_attached_part_collision_marker_and_user_base_are_recorded() {
     let dir = tempfile::tempdir().unwrap();
-    let script = script_in(dir.path(), "cell.rhai", CELL);
-    let log = dir.path().join("cell.mcap");
-    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
+    let log = record(dir.path(), "cell", CELL);
     let msgs = messages(&log);
     // Where the TCP is, by FK of the joints the script moves to.
     let model = robot("ur5");
@@ -634,13 +635,11 @@ fn ctrl_c_stops_robosim_check_with_a_message() {
 #[test]
 fn the_robots_explicit_link_and_tool_shapes_are_drawn_in_their_frames() {
     let dir = tempfile::tempdir().unwrap();
-    let script = script_in(
+    let log = record(
         dir.path(),
-        "gripper.rhai",
+        "gripper",
         "use_robot(\"ur5_gripper\");\nmove_joints([0.3, -1.9, 1.9, -1.57, -1.57, 0.0]);\n",
     );
-    let log = dir.path().join("gripper.mcap");
-    run_file(&script, &options(&log, RecordRate::default()), quiet()).unwrap();
     let msgs = messages(&log);
     let snapshot = &msgs.iter().rfind(|m| m.0 == "/scene/static").unwrap().3;
     // robots/ur5_gripper.toml, by hand (mm → m): wrist_3's cylinder r 37.5, h 82.3 at

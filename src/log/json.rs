@@ -85,20 +85,27 @@ fn pair(v: u32) -> &'static [u8] {
 }
 
 /// Writes the decimal digits of `v` at the start of `slot`; returns how many.
-fn digits_into(slot: &mut [u8], mut v: u64) -> usize {
-    let mut tmp = [0u8; 20];
-    let mut i = tmp.len();
+fn digits_into(slot: &mut [u8], v: u64) -> usize {
+    let (buf, start) = digits(v);
+    let n = buf.len() - start;
+    slot[..n].copy_from_slice(&buf[start..]);
+    n
+}
+
+/// The decimal digits of `v`: they are `buf[start..]` of the returned `(buf, start)`.
+#[inline]
+fn digits(mut v: u64) -> ([u8; 20], usize) {
+    let mut buf = [0u8; 20];
+    let mut i = buf.len();
     loop {
         i -= 1;
-        tmp[i] = b'0' + (v % 10) as u8;
+        buf[i] = b'0' + (v % 10) as u8;
         v /= 10;
         if v == 0 {
             break;
         }
     }
-    let n = tmp.len() - i;
-    slot[..n].copy_from_slice(&tmp[i..]);
-    n
+    (buf, i)
 }
 
 /// `x` rounded to the nearest integer, halves away from zero (what `f64::round` does), for
@@ -119,18 +126,9 @@ fn round_half_away(x: Real) -> i64 {
 
 /// Appends an unsigned integer.
 #[inline]
-pub fn uint(out: &mut Vec<u8>, mut v: u64) {
-    let mut buf = [0u8; 20];
-    let mut i = buf.len();
-    loop {
-        i -= 1;
-        buf[i] = b'0' + (v % 10) as u8;
-        v /= 10;
-        if v == 0 {
-            break;
-        }
-    }
-    out.extend_from_slice(&buf[i..]);
+pub fn uint(out: &mut Vec<u8>, v: u64) {
+    let (buf, start) = digits(v);
+    out.extend_from_slice(&buf[start..]);
 }
 
 /// Appends a JSON string with the escapes JSON requires (`"`, `\`, control characters).

@@ -93,21 +93,24 @@ impl Cell {
         let Some(c) = self.controller.as_mut() else {
             return;
         };
-        let Ok(mut slot) = self.log.try_borrow_mut() else {
-            return;
-        };
-        let Some(capture) = slot.as_mut() else {
-            return;
-        };
-        capture.attach(c.model(), &self.robot_file, c.time());
-        capture.robot_geometry(c.model(), c.checker().shapes(), c.time());
+        {
+            let Ok(mut slot) = self.log.try_borrow_mut() else {
+                return;
+            };
+            let Some(capture) = slot.as_mut() else {
+                return;
+            };
+            capture.attach(c.model(), &self.robot_file, c.time());
+        }
         if !self.observed {
             c.add_observer(Box::new(CaptureObserver(self.log.clone())));
             self.observed = true;
         }
+        self.log_robot_geometry();
     }
 
-    /// Redraws the robot's collision geometry in the recording (after the tool changed).
+    /// Draws the robot's collision geometry in the recording (on attaching, and after the
+    /// tool changed).
     pub fn log_robot_geometry(&mut self) {
         let (Some(c), Ok(mut slot)) = (self.controller.as_ref(), self.log.try_borrow_mut()) else {
             return;
