@@ -27,8 +27,8 @@
 //!
 //! **Crash safety**: the current chunk is closed and written out ([`mcap::Writer::flush`])
 //! whenever half a simulated second has passed since the last flush, and by the writer when a
-//! chunk exceeds [`RecorderOptions::chunk_bytes`]; the writer thread is at most half such an
-//! interval behind, so a hard kill loses at most the last 0.75 simulated seconds. Dropping the
+//! chunk exceeds [`RecorderOptions::chunk_bytes`]; with the writer thread's queue (see
+//! [`writer`]) a hard kill loses at most the last 1.125 simulated seconds. Dropping the
 //! recorder finishes the file (summary, footer) and waits for the thread, so an error, a
 //! panic or a caught Ctrl-C leave a complete file; after a hard kill [`recover`] rewrites the
 //! completed chunks into a complete file.

@@ -12,11 +12,13 @@
 //!
 //! **Crash safety.** A batch is handed over four times per chunk flush (every
 //! [`super::RecorderOptions::flush_every`] / 4 simulated seconds, the last one with the
-//! flush) through a rendezvous channel: handing over batch k waits until the thread has
-//! written batch k − 1. So the thread is at most two hand-overs behind the controller (the
-//! batch it writes and the one being filled) and its last closed chunk at most one flush
-//! interval before that: with the default half second, a hard kill loses at most the last
-//! 0.75 simulated seconds. Hand-overs finer than the flushes keep both threads busy: the
+//! flush) through a channel that holds up to four batches: a hand-over waits only when four
+//! are queued. So the thread is at most six hand-overs behind the controller (the batch
+//! being filled, four queued, the one it writes), and up to three more hand-overs may sit
+//! in its open chunk since its last flush: with the default half second (an eighth of a
+//! second per hand-over), a hard kill loses at most the last 9/8 = 1.125 simulated seconds.
+//! (A rendezvous channel would bound it by 0.75 s, but measured ≈ 1.5× slower on the
+//! controller bench with recording: 883–973× against 1318–1362× real time.) Hand-overs finer than the flushes keep both threads busy: the
 //! controller plans each move before emitting its cycles, and the writer would wait for a
 //! whole chunk meanwhile (measured ≈ 15 % faster on the controller bench than one hand-over
 //! per flush).
