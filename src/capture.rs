@@ -255,33 +255,17 @@ impl Capture {
                 description,
                 time,
                 origin,
-            } => {
-                let (file, line, at) = self.origin_fields(origin.as_ref());
-                self.recorder.log(
-                    *time,
-                    Level::Info,
-                    "controller",
-                    &format!("{command}{at} started: {description}"),
-                    &file,
-                    line,
-                )
-            }
+            } => self.log_command(*time, origin.as_ref(), |at| {
+                format!("{command}{at} started: {description}")
+            }),
             Event::MoveFinished {
                 command,
                 time,
                 duration,
                 origin,
-            } => {
-                let (file, line, at) = self.origin_fields(origin.as_ref());
-                self.recorder.log(
-                    *time,
-                    Level::Info,
-                    "controller",
-                    &format!("{command}{at} finished after {duration:.3} s"),
-                    &file,
-                    line,
-                )
-            }
+            } => self.log_command(*time, origin.as_ref(), |at| {
+                format!("{command}{at} finished after {duration:.3} s")
+            }),
             Event::Error { message, time } => {
                 self.recorder
                     .log(*time, Level::Error, "controller", message, "", 0)
@@ -309,10 +293,16 @@ impl Capture {
         self.keep(r);
     }
 
-    /// `foxglove.Log`'s `file` and `line` for a command given at `origin` (the recording's
-    /// script if the origin names no file; 0 for no line), and the message's " (line N)".
-    fn origin_fields(&self, origin: Option<&Origin>) -> (String, u32, String) {
-        match origin {
+    /// A controller event of the command given at `origin` on `/log`: `foxglove.Log`'s `file`
+    /// and `line` are the origin's (the recording's script if the origin names no file; none
+    /// without a line), and `text` gets the message's " (line N)" (empty without a line).
+    fn log_command(
+        &mut self,
+        time: Real,
+        origin: Option<&Origin>,
+        text: impl FnOnce(&str) -> String,
+    ) -> Result<(), LogError> {
+        let (file, line, at) = match origin {
             Some(o) if o.line > 0 => {
                 let file = if o.file.is_empty() {
                     self.info.script.clone()
@@ -322,7 +312,9 @@ impl Capture {
                 (file, o.line, format!(" (line {})", o.line))
             }
             _ => (String::new(), 0, String::new()),
-        }
+        };
+        self.recorder
+            .log(time, Level::Info, "controller", &text(&at), &file, line)
     }
 
     /// A line of script output (or an error) at the current simulated time.

@@ -437,7 +437,12 @@ impl Controller {
     /// TCP (with the active tool) in the world for joints `q`.
     pub fn world_tcp_of(&mut self, q: &[Real]) -> Result<Pose, ControllerError> {
         forward_kinematics(&self.model, &mut self.fk, q)?;
-        Ok(self.fk.world_from_tcp * self.tool_correction)
+        Ok(self.world_tcp_of_fk())
+    }
+
+    /// The TCP (with the active tool) in the world from the frames in `self.fk`.
+    fn world_tcp_of_fk(&self) -> Pose {
+        self.fk.world_from_tcp * self.tool_correction
     }
 
     /// TCP in the active base frame for joints `q`.
@@ -864,7 +869,7 @@ impl Controller {
         }
         let fk_ok = forward_kinematics(&self.model, &mut self.fk, &self.q).is_ok();
         let world = if fk_ok {
-            self.fk.world_from_tcp * self.tool_correction
+            self.world_tcp_of_fk()
         } else {
             Pose::identity()
         };
