@@ -409,16 +409,14 @@ fn origin_of(ctx: &NativeCallContext) -> Origin {
 /// position ([`Controller::set_origin`]) for the events of this command's motion, cleared
 /// again afterwards.
 macro_rules! with_controller_at {
-    ($cell:expr, $ctx:expr, |$c:ident| $body:expr) => {{
-        let mut guard = $cell
-            .try_borrow_mut()
-            .map_err(|_| $crate::script::bindings::fail("controller busy"))?;
-        let ctl = guard.controller()?;
-        ctl.set_origin(Some($crate::script::bindings::controller::origin_of(&$ctx)));
-        let r = (|$c: &mut $crate::controller::Controller| $body)(&mut *ctl);
-        ctl.set_origin(None);
-        r
-    }};
+    ($cell:expr, $ctx:expr, |$c:ident| $body:expr) => {
+        with_controller!($cell, |ctl| {
+            ctl.set_origin(Some($crate::script::bindings::controller::origin_of(&$ctx)));
+            let r = (|$c: &mut $crate::controller::Controller| $body)(&mut *ctl);
+            ctl.set_origin(None);
+            r
+        })
+    };
 }
 
 /// Registers the controller functions, all sharing `cell`.
