@@ -94,7 +94,8 @@ impl Default for RecordRate {
 pub struct RecorderOptions {
     pub rate: RecordRate,
     /// Simulated seconds after which the current chunk is closed and written out. After a
-    /// hard kill at most 1.5 times this is lost (see [`writer`]): 0.5 s by default.
+    /// hard kill at most 2.25 times this is lost (see [`writer`]): 0.5 s by default, so
+    /// 1.125 s.
     pub flush_every: Real,
     /// Uncompressed chunk size (bytes) after which the writer starts a new chunk.
     pub chunk_bytes: u64,
