@@ -113,8 +113,8 @@ fn error(target: &Pose, tcp: &Pose, mask: &[Real; 6]) -> ([Real; 6], Real, Real)
 }
 
 /// Solves `(A) x = b` for symmetric positive definite A (n×n, row-major) in place; b → x.
-/// The factor's diagonal is kept as reciprocals in `a`'s diagonal (one division per row
-/// instead of one per entry: the divisions' latency dominated a numeric-IK iteration).
+/// The factor's diagonal is kept as reciprocals in `a`'s diagonal: one division per row
+/// instead of one per entry (no difference beyond the noise in the benchmark).
 fn cholesky_solve(a: &mut [Real], b: &mut [Real], n: usize) -> bool {
     let (a, b) = (&mut a[..n * n], &mut b[..n]);
     for j in 0..n {
