@@ -25,7 +25,7 @@ use robosim::kinematics::{
     forward_kinematics, jacobian, tcp_pose, FkData, JacobianData, JacobianFrame,
 };
 use robosim::math::{quat_from_rotation, Pose};
-use robosim::model::{load_robot, Motion, RobotModel};
+use robosim::model::{load_robot, RobotModel};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
@@ -240,14 +240,13 @@ fn k_chain(model: &RobotModel) -> k::SerialChain<f64> {
     // A k node holds its parent weakly: keep every node alive until the chain holds them.
     let mut nodes: Vec<k::Node<f64>> = Vec::new();
     for j in &model.joints {
-        let axis = match j.motion.axis().index() {
-            0 => k::Vector3::x_axis(),
-            1 => k::Vector3::y_axis(),
-            _ => k::Vector3::z_axis(),
-        };
-        let joint_type = match j.motion {
-            Motion::Revolute(_) => k::JointType::Rotational { axis },
-            Motion::Prismatic(_) => k::JointType::Linear { axis },
+        // The signed axis: a negative motion (`-Rz`) is k's joint about (0, 0, -1).
+        let d = j.motion.direction();
+        let axis = k::nalgebra::Unit::new_normalize(k::Vector3::new(d.x, d.y, d.z));
+        let joint_type = if j.motion.is_revolute() {
+            k::JointType::Rotational { axis }
+        } else {
+            k::JointType::Linear { axis }
         };
         let node = k::NodeBuilder::new()
             .name(&j.name)

@@ -1,9 +1,16 @@
-//! Small readers for triangle meshes: STL (binary and ASCII) and Wavefront OBJ (`v` and `f`
-//! lines; polygons are fanned into triangles, `v/vt/vn` indices and negative indices are
-//! understood). Coordinates are returned as read, scaled by `scale` (the file's length unit).
+//! Readers for triangle meshes: STL (binary and ASCII) and Wavefront OBJ (`v` and `f` lines;
+//! polygons are fanned into triangles, `v/vt/vn` indices and negative indices are
+//! understood) by hand, COLLADA (`.dae`, what most ROS-Industrial robot packages ship)
+//! through the `mesh-loader` crate, the only module that names it. Coordinates are returned
+//! scaled by `scale` (the file's length unit, or a URDF `<mesh scale="x y z">`).
 //!
-//! Plain data, no geometry library: the robot file (explicit link and tool shapes) and the
-//! world layer's scene file both read meshes through here.
+//! COLLADA: the file's `<unit meter="...">` and its node transforms are applied (by
+//! mesh-loader); `<up_axis>` is not (ROS tools differ on it; robot packages export Z_UP).
+//! Every mesh of the file is merged into one; the first material with a diffuse colour is
+//! the colour a drawing may use when the robot file gives none.
+//!
+//! Plain data, no geometry library: the robot files (explicit link and tool shapes, URDF
+//! collision and visual meshes) and the world layer's scene file read meshes through here.
 
 use crate::math::{Real, Vec3};
 use std::path::Path;
@@ -11,25 +18,157 @@ use std::path::Path;
 /// A parsed mesh: vertices and triangles (indices into the vertices).
 pub type MeshData = (Vec<Vec3>, Vec<[u32; 3]>);
 
-/// Reads a mesh file: OBJ if the name ends in `.obj` (any case), else STL (binary or ASCII);
-/// coordinates times `scale`. The error says what is wrong, without the path (callers add
-/// it with their file:line:column).
+/// A mesh file as read for drawing and collision: triangles, and the colour the file gives
+/// its surface if it gives one (COLLADA materials; STL and OBJ give none here).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshFile {
+    pub vertices: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Red, green, blue, alpha in 0 … 1.
+    pub rgba: Option<[f32; 4]>,
+}
+
+/// Reads a mesh file: OBJ if the name ends in `.obj`, COLLADA if it ends in `.dae` (any
+/// case), else STL (binary or ASCII); coordinates times `scale`. The error says what is
+/// wrong, without the path (callers add it with their file:line:column).
 pub fn load_mesh(path: &Path, scale: Real) -> Result<MeshData, String> {
+    let m = read_mesh(path, Vec3::repeat(scale))?;
+    Ok((m.vertices, m.triangles))
+}
+
+/// Reads a mesh file as [`load_mesh`] does, with a scale per axis (a URDF mesh's `scale`).
+/// A mirroring scale (an odd number of negative factors) reverses every triangle, so the
+/// surface keeps facing outwards. A mesh without triangles is an error.
+pub fn read_mesh(path: &Path, scale: Vec3) -> Result<MeshFile, String> {
+    if let Some(bad) = scale.iter().find(|s| !(s.is_finite() && **s != 0.0)) {
+        return Err(format!(
+            "mesh {}: scale must be non-zero finite numbers, got {bad}",
+            path.display()
+        ));
+    }
     let bytes =
         std::fs::read(path).map_err(|e| format!("cannot read mesh {}: {e}", path.display()))?;
-    let is_obj = path
+    let ext = path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-    let parsed = if is_obj {
-        parse_obj(&String::from_utf8_lossy(&bytes), scale)
-    } else {
-        parse_stl(&bytes, scale)
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let parsed = match ext.as_deref() {
+        Some("obj") => parse_obj(&String::from_utf8_lossy(&bytes), 1.0).map(plain),
+        Some("dae") => parse_collada(&bytes),
+        _ => parse_stl(&bytes, 1.0).map(plain),
     };
-    let (vertices, triangles) = parsed.map_err(|m| format!("mesh {}: {m}", path.display()))?;
-    if triangles.is_empty() {
+    let mut mesh = parsed.map_err(|m| format!("mesh {}: {m}", path.display()))?;
+    if mesh.triangles.is_empty() {
         return Err(format!("mesh {}: no triangles", path.display()));
     }
-    Ok((vertices, triangles))
+    if scale != Vec3::repeat(1.0) {
+        for v in &mut mesh.vertices {
+            *v = v.component_mul(&scale);
+        }
+        if scale.x * scale.y * scale.z < 0.0 {
+            for t in &mut mesh.triangles {
+                t.swap(1, 2);
+            }
+        }
+    }
+    Ok(mesh)
+}
+
+fn plain((vertices, triangles): MeshData) -> MeshFile {
+    MeshFile {
+        vertices,
+        triangles,
+        rgba: None,
+    }
+}
+
+/// Reads a COLLADA (`.dae`) file's bytes: every mesh of the scene merged into one, in metres
+/// (the file's `<unit>` applied), and the first diffuse material colour.
+///
+/// The unit is applied here, not by mesh-loader: mesh-loader 0.1.13 scales the vertices but
+/// not the translations of the scene's nodes (a node at 5 units stays at 5 m), so the file
+/// is handed over with `meter="1"` and every coordinate is scaled afterwards, which scales
+/// vertices and node translations alike.
+pub fn parse_collada(bytes: &[u8]) -> Result<MeshFile, String> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| format!("COLLADA: not UTF-8 text (at byte {})", e.valid_up_to()))?;
+    let (text, unit) = collada_unit(text)?;
+    // mesh-loader indexes some references without checking them; a malformed file must be
+    // an error, not a crash of the program that reads it.
+    let scene = std::panic::catch_unwind(|| mesh_loader::collada::from_str(&text))
+        .map_err(|_| {
+            "COLLADA: the file's references are inconsistent (the reader gave up)".to_string()
+        })?
+        .map_err(|e| format!("COLLADA: {e}"))?;
+    let mut vertices = Vec::new();
+    let mut triangles = Vec::new();
+    for m in &scene.meshes {
+        let offset = u32::try_from(vertices.len())
+            .map_err(|_| "COLLADA: more than 2^32 vertices".to_string())?;
+        let n = m.vertices.len();
+        if let Some(f) = m.faces.iter().find(|f| f.iter().any(|i| *i as usize >= n)) {
+            return Err(format!(
+                "COLLADA mesh {:?}: face {f:?} indexes past its {n} vertices",
+                m.name
+            ));
+        }
+        vertices.extend(
+            m.vertices
+                .iter()
+                .map(|v| Vec3::new(v[0] as Real, v[1] as Real, v[2] as Real) * unit),
+        );
+        triangles.extend(m.faces.iter().map(|f| f.map(|i| i + offset)));
+    }
+    if let Some(bad) = vertices.iter().find(|v| !v.iter().all(|c| c.is_finite())) {
+        return Err(format!("COLLADA: a vertex is not finite: {bad:?}"));
+    }
+    let rgba = scene
+        .materials
+        .iter()
+        .find_map(|m| m.color.diffuse)
+        .filter(|c| c.iter().all(|x| x.is_finite()));
+    Ok(MeshFile {
+        vertices,
+        triangles,
+        rgba,
+    })
+}
+
+/// The `meter` of a COLLADA file's `<unit>` (1 if none), and the text with it set to 1.
+fn collada_unit(text: &str) -> Result<(std::borrow::Cow<'_, str>, Real), String> {
+    let Some(start) = text.find("<unit") else {
+        return Ok((text.into(), 1.0));
+    };
+    let end = text[start..].find('>').map_or(text.len(), |e| start + e);
+    let tag = &text[start..end];
+    let Some(attr) = tag.find("meter=") else {
+        return Ok((text.into(), 1.0));
+    };
+    let value_start = start + attr + "meter=".len() + 1;
+    let quote = text.as_bytes().get(value_start - 1).copied();
+    let value_end = match quote {
+        Some(q @ (b'"' | b'\'')) => text[value_start..end]
+            .find(q as char)
+            .map(|e| value_start + e)
+            .ok_or_else(|| "COLLADA: unterminated <unit meter>".to_string())?,
+        _ => return Err("COLLADA: <unit meter> needs a quoted number".into()),
+    };
+    let raw = &text[value_start..value_end];
+    let unit: Real = raw
+        .trim()
+        .replace(',', ".")
+        .parse()
+        .map_err(|_| format!("COLLADA: <unit meter=\"{raw}\"> is not a number"))?;
+    if !(unit.is_finite() && unit > 0.0) {
+        return Err(format!(
+            "COLLADA: <unit meter=\"{raw}\"> must be a positive number"
+        ));
+    }
+    let mut fixed = String::with_capacity(text.len());
+    fixed.push_str(&text[..value_start]);
+    fixed.push('1');
+    fixed.push_str(&text[value_end..]);
+    Ok((fixed.into(), unit))
 }
 
 /// Reads an STL file's bytes (binary or ASCII, recognised by content).
@@ -188,6 +327,62 @@ mod tests {
         assert_eq!(ta, tb);
         assert_eq!(va, vb);
         assert_eq!(va[1], Vec3::new(0.001, 0.0, 0.0));
+    }
+
+    /// One triangle in a hand-written COLLADA file with a millimetre unit, a node translation
+    /// and a red material: the reader applies the unit and the node transform.
+    const TRIANGLE_DAE: &str = r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="millimeter" meter="0.001"/><up_axis>Z_UP</up_axis></asset>
+  <library_effects>
+    <effect id="red-fx"><profile_COMMON><technique sid="common"><phong>
+      <diffuse><color sid="diffuse">1 0 0 1</color></diffuse>
+    </phong></technique></profile_COMMON></effect>
+  </library_effects>
+  <library_materials><material id="red" name="red"><instance_effect url="#red-fx"/></material></library_materials>
+  <library_geometries>
+    <geometry id="tri" name="tri"><mesh>
+      <source id="tri-pos"><float_array id="tri-pos-array" count="9">0 0 0 10 0 0 0 20 0</float_array>
+        <technique_common><accessor source="#tri-pos-array" count="3" stride="3">
+          <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+        </accessor></technique_common></source>
+      <vertices id="tri-vtx"><input semantic="POSITION" source="#tri-pos"/></vertices>
+      <triangles material="red" count="1"><input semantic="VERTEX" source="#tri-vtx" offset="0"/><p>0 1 2</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="scene"><node id="n" name="n"><translate>0 0 5</translate>
+      <instance_geometry url="#tri"><bind_material><technique_common>
+        <instance_material symbol="red" target="#red"/></technique_common></bind_material></instance_geometry>
+    </node></visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"##;
+
+    #[test]
+    fn collada_applies_its_unit_and_node_transform() {
+        let m = parse_collada(TRIANGLE_DAE.as_bytes()).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        let expect = [[0.0, 0.0, 0.005], [0.01, 0.0, 0.005], [0.0, 0.02, 0.005]];
+        for (v, e) in m.vertices.iter().zip(expect) {
+            assert!((v - Vec3::from(e)).norm() < 1e-9, "{v} vs {e:?}");
+        }
+        assert_eq!(m.rgba, Some([1.0, 0.0, 0.0, 1.0]));
+        assert!(parse_collada(b"<COLLADA><unclosed").is_err());
+        assert!(parse_collada(b"\xff\xfe\x00garbage").is_err());
+    }
+
+    #[test]
+    fn a_mirroring_scale_reverses_the_triangles() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.dae");
+        std::fs::write(&path, TRIANGLE_DAE).unwrap();
+        let m = read_mesh(&path, Vec3::new(-2.0, 1.0, 1.0)).unwrap();
+        assert_eq!(m.triangles, vec![[0, 2, 1]]);
+        assert!((m.vertices[1] - Vec3::new(-0.02, 0.0, 0.005)).norm() < 1e-9);
+        let e = read_mesh(&path, Vec3::new(0.0, 1.0, 1.0)).unwrap_err();
+        assert!(e.contains("non-zero"), "{e}");
     }
 
     #[test]

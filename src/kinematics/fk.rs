@@ -58,11 +58,13 @@ fn check(model: &RobotModel, q: &[Real]) -> Result<(), KinematicsError> {
 }
 
 /// Post-multiplies `pose` by the joint motion `J(v)` in place (cheaper than a full product:
-/// a rotation touches two columns, a translation one column).
+/// a rotation touches two columns, a translation one column). A negative axis (`-Rz`) is
+/// the positive motion by `−v`.
 #[inline(always)]
 pub fn apply_motion(pose: &mut Pose, motion: Motion, v: Real) {
-    match motion {
-        Motion::Revolute(axis) => {
+    let v = motion.sign() * v;
+    match motion.positive() {
+        Motion::Revolute(axis) | Motion::RevoluteNeg(axis) => {
             let (s, c) = v.sin_cos();
             // R · R_axis(v) mixes the two columns orthogonal to the axis.
             let (i, j) = match axis {
@@ -77,7 +79,7 @@ pub fn apply_motion(pose: &mut Pose, motion: Motion, v: Real) {
                 m[(r, j)] = c * b - s * a;
             }
         }
-        Motion::Prismatic(axis) => {
+        Motion::Prismatic(axis) | Motion::PrismaticNeg(axis) => {
             let col = pose.rotation.matrix().column(axis.index()) * v;
             pose.translation.vector += col;
         }
@@ -140,7 +142,12 @@ mod tests {
     fn in_place_motion_equals_the_full_product() {
         let base = crate::math::pose_from_parts(rot_x(0.3) * rot_y(-0.8), Vec3::new(1.0, 2.0, 3.0));
         for axis in [Axis::X, Axis::Y, Axis::Z] {
-            for m in [Motion::Revolute(axis), Motion::Prismatic(axis)] {
+            for m in [
+                Motion::Revolute(axis),
+                Motion::Prismatic(axis),
+                Motion::RevoluteNeg(axis),
+                Motion::PrismaticNeg(axis),
+            ] {
                 let mut p = base;
                 apply_motion(&mut p, m, 0.7);
                 let full = base * m.transform(0.7);

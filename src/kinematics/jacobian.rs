@@ -7,7 +7,7 @@
 
 use super::{forward_kinematics, FkData, KinematicsError};
 use crate::math::{Mat6xN, Real, Vec3};
-use crate::model::{Motion, RobotModel};
+use crate::model::RobotModel;
 
 /// Preallocated buffers for Jacobians: the frames and the 6×n matrix.
 #[derive(Debug, Clone)]
@@ -65,15 +65,13 @@ pub fn jacobian_from_frames(model: &RobotModel, fk: &FkData, j: &mut Mat6xN) {
     // Column i is entries 6i..6i+6 of the column-major storage: written in place.
     let cols = j.as_mut_slice().chunks_exact_mut(6);
     for ((joint, link), col) in model.joints.iter().zip(&fk.world_from_link).zip(cols) {
-        let m = link.rotation.matrix();
-        let a = joint.motion.axis().index();
-        let z = Vec3::new(m[(0, a)], m[(1, a)], m[(2, a)]);
-        match joint.motion {
-            Motion::Revolute(_) => {
-                let v = z.cross(&(p - link.translation.vector));
-                col.copy_from_slice(&[v.x, v.y, v.z, z.x, z.y, z.z]);
-            }
-            Motion::Prismatic(_) => col.copy_from_slice(&[z.x, z.y, z.z, 0.0, 0.0, 0.0]),
+        // The signed axis: a negative motion (`-Rz`) turns the other way.
+        let z = joint.motion.direction_in(&link.rotation);
+        if joint.motion.is_revolute() {
+            let v = z.cross(&(p - link.translation.vector));
+            col.copy_from_slice(&[v.x, v.y, v.z, z.x, z.y, z.z]);
+        } else {
+            col.copy_from_slice(&[z.x, z.y, z.z, 0.0, 0.0, 0.0]);
         }
     }
 }

@@ -62,11 +62,9 @@ pub fn singularities(
     let g = ZeroGeometry::of(model);
     let structure = Structure::detect(&g);
     let axis = |i: usize| -> Vec3 {
-        fk.world_from_link[i]
-            .rotation
-            .matrix()
-            .column(model.joints[i].motion.axis().index())
-            .into()
+        model.joints[i]
+            .motion
+            .direction_in(&fk.world_from_link[i].rotation)
     };
     let point = |i: usize| fk.world_from_link[i].translation.vector;
     let mut out = Vec::new();

@@ -15,12 +15,13 @@
 //!
 //! [[joint]]                    # one row per joint (joint_table form)
 //! name = "shoulder"
-//! motion = "Rz"                # Rx Ry Rz Tx Ty Tz
+//! motion = "Rz"                # Rx Ry Rz Tx Ty Tz, or -Rx ... -Tz: the axis pointing the other way
 //! tr = [1.0, 0, 0]             # constant transform to the next frame
 //! r = [0, 0, 0]
 //! limits = [-170, 170]         # angle unit (revolute) or length unit (prismatic)
 //! max_velocity = 180           # unit per second
 //! max_acceleration = 600       # unit per second squared
+//! max_jerk = 3000              # optional, unit per second cubed
 //!
 //! [tool]                       # optional row flange → TCP
 //! tr = [0, 0, 0]
@@ -43,6 +44,34 @@
 //! [configurations]             # named joint vectors in the file's units
 //! zero = [0, 0]
 //! ```
+//!
+//! **A URDF wrapper** is a TOML file with an `[urdf]` table instead of joints: it names a
+//! URDF and adds what a URDF cannot say (docs/urdf.md):
+//!
+//! ```toml
+//! [urdf]
+//! file = "ur5_description/urdf/ur5.urdf"   # relative to this file
+//! tip = "tool0"                             # the arm's last link (optional with one leaf)
+//! package_paths = ["."]                     # where package:// names resolve (optional)
+//!
+//! [robot]                                   # all optional
+//! name = "ur5_urdf"                         # default: the URDF's robot name
+//! ik = "three_parallel"                     # default: detected from the geometry
+//! units = { length = "mm", angle = "deg" }  # needed by the tables below
+//!
+//! [tool]                                    # flange (the tip) → TCP, as in a joint table
+//! tr = [0, 0, 150]
+//!
+//! [collision]                               # link_radius, allowed_pairs, [[collision.shape]]
+//! allowed_pairs = [["wrist_1_joint", "wrist_3_joint"]]
+//!
+//! [configurations]
+//! home = [0, -90, 0, -90, 0, 0]
+//! ```
+//!
+//! Links are named after the URDF's joints; `[[collision.shape]]` entries are added to the
+//! URDF's own shapes of that link. `--tip` on the command line overrides `tip`; its
+//! `--package-path` directories are searched before `package_paths`.
 
 use super::dh::{self, DhConvention, DhRow};
 use super::{row_transform, CollisionSpec, Joint, Motion, Range, RobotModel};
@@ -51,7 +80,7 @@ use crate::math::{Pose, Real, Vec3};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range as ByteRange;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// An error in a robot file, or reading it.
@@ -66,17 +95,106 @@ pub enum ModelError {
         column: usize,
         message: String,
     },
+    /// An error about the file as a whole (no single place in it).
+    #[error("{path}: {message}")]
+    File { path: String, message: String },
 }
 
-/// Reads and validates a robot file.
+/// How a robot file is loaded: what only a URDF needs (the tip link, package paths) and
+/// how much geometry to read.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// The URDF link the arm ends at (its flange or TCP link); `None`: a TOML wrapper's
+    /// `tip`, else the URDF tree's only leaf. Given here (`--tip`) it overrides the wrapper.
+    pub tip: Option<String>,
+    /// Directories `package://NAME/...` mesh names are looked up in (`--package-path`, then
+    /// `ROS_PACKAGE_PATH`; the command line builds this list), before the URDF's own
+    /// ancestors.
+    pub package_paths: Vec<PathBuf>,
+    /// Read mesh files (collision and visual); `false` skips mesh shapes, for commands that
+    /// need the kinematics only.
+    pub meshes: bool,
+    /// Read a URDF's visual geometry ([`super::Visuals`]).
+    pub visuals: bool,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            tip: None,
+            package_paths: Vec::new(),
+            meshes: true,
+            visuals: true,
+        }
+    }
+}
+
+impl LoadOptions {
+    /// Everything but mesh files and visuals: what `fk`, `ik`, `jacobian` and `convert` need.
+    pub fn kinematics_only() -> LoadOptions {
+        LoadOptions {
+            meshes: false,
+            visuals: false,
+            ..LoadOptions::default()
+        }
+    }
+}
+
+/// Reads and validates a robot file with default [`LoadOptions`]: see [`load_robot_file`].
 pub fn load_robot(path: &Path) -> Result<RobotModel, ModelError> {
+    load_robot_file(path, &LoadOptions::default())
+}
+
+/// Reads and validates a robot file of any kind robosim knows, the one way every command
+/// and script loads a robot:
+///
+/// * `.urdf` (or `.xml`, or a file whose text starts with `<`): a URDF (see [`super::urdf`]);
+/// * `.xacro`: an error saying to expand it with xacro first;
+/// * otherwise TOML: a joint table (see the module doc), or a small wrapper naming a URDF
+///   (a file with an `[urdf]` table; see the module doc).
+pub fn load_robot_file(path: &Path, opts: &LoadOptions) -> Result<RobotModel, ModelError> {
+    let origin = path.display().to_string();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("urdf") | Some("xml") => return super::urdf::load_urdf(path, opts),
+        Some("xacro") => {
+            return Err(ModelError::File {
+                path: origin,
+                message: "a xacro file is not plain URDF: expand it with xacro first (`xacro robot.urdf.xacro > robot.urdf`)".into(),
+            })
+        }
+        _ => {}
+    }
     let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
-        path: path.display().to_string(),
+        path: origin.clone(),
         message: e.to_string(),
     })?;
-    let mut model = parse_robot_in(&text, &path.display().to_string(), path.parent())?;
+    if text
+        .trim_start_matches('\u{feff}')
+        .trim_start()
+        .starts_with('<')
+    {
+        return super::urdf::load_urdf(path, opts);
+    }
+    let mut model = if is_wrapper(&text) {
+        parse_wrapper(&text, path, opts)?
+    } else {
+        parse_robot_in(&text, &origin, path.parent())?
+    };
     model.path = Some(path.to_path_buf());
     Ok(model)
+}
+
+/// Whether TOML text is a URDF wrapper (has a top-level `[urdf]` table).
+fn is_wrapper(text: &str) -> bool {
+    #[derive(Deserialize)]
+    struct Probe {
+        urdf: Option<serde::de::IgnoredAny>,
+    }
+    toml::from_str::<Probe>(text).is_ok_and(|p| p.urdf.is_some())
 }
 
 /// Parses a robot file's text; `origin` names it in error messages. Mesh files cannot be
@@ -198,6 +316,7 @@ struct RawJoint {
     limits: Spanned<[Real; 2]>,
     max_velocity: Spanned<Real>,
     max_acceleration: Spanned<Real>,
+    max_jerk: Option<Spanned<Real>>,
 }
 
 #[derive(Deserialize)]
@@ -211,6 +330,52 @@ struct RawDhFixed {
     alpha: Real,
     #[serde(default)]
     theta: Real,
+}
+
+/// A TOML wrapper around a URDF (see the module doc).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWrapper {
+    urdf: Spanned<RawUrdf>,
+    robot: Option<Spanned<RawWrapperRobot>>,
+    tool: Option<RawTool>,
+    #[serde(default)]
+    configurations: BTreeMap<String, Spanned<Vec<Spanned<Real>>>>,
+    collision: Option<Spanned<RawCollision>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawUrdf {
+    file: Spanned<String>,
+    tip: Option<Spanned<String>>,
+    #[serde(default)]
+    package_paths: Vec<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWrapperRobot {
+    name: Option<Spanned<String>>,
+    description: Option<String>,
+    source: Option<String>,
+    units: Option<Spanned<RawUnits>>,
+    ik: Option<Spanned<String>>,
+}
+
+/// Reads a URDF wrapper: the URDF it names, then its additions.
+fn parse_wrapper(text: &str, path: &Path, opts: &LoadOptions) -> Result<RobotModel, ModelError> {
+    let origin = path.display().to_string();
+    let ctx = Ctx {
+        text,
+        origin: &origin,
+        dir: path.parent(),
+    };
+    let raw: RawWrapper = toml::from_str(text).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        ctx.err(span, e.message().trim_end_matches('\n'))
+    })?;
+    ctx.build_wrapper(raw, opts)
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -272,22 +437,7 @@ impl Ctx<'_> {
         if name.is_empty() {
             return Err(self.err(robot.name.span(), "robot name must not be empty"));
         }
-        let ik = match &robot.ik {
-            None => None,
-            Some(k) if super::IK_STRUCTURES.contains(&k.get_ref().as_str()) => {
-                Some(k.get_ref().clone())
-            }
-            Some(k) => {
-                return Err(self.err(
-                    k.span(),
-                    format!(
-                        "unknown ik structure {:?}: expected one of {}",
-                        k.get_ref(),
-                        super::IK_STRUCTURES.join(", ")
-                    ),
-                ))
-            }
-        };
+        let ik = self.ik_name(robot.ik.as_ref())?;
         if raw.joint.is_empty() {
             return Err(self.err(
                 robot_span,
@@ -348,6 +498,11 @@ impl Ctx<'_> {
             };
             let max_velocity = positive(&j.max_velocity, "max_velocity")?;
             let max_acceleration = positive(&j.max_acceleration, "max_acceleration")?;
+            let max_jerk = j
+                .max_jerk
+                .as_ref()
+                .map(|v| positive(v, "max_jerk"))
+                .transpose()?;
             joints.push(Joint {
                 name: jname,
                 motion,
@@ -359,6 +514,7 @@ impl Ctx<'_> {
                 },
                 max_velocity,
                 max_acceleration,
+                max_jerk,
             });
         }
         if let (Some(f), Form::Dh(conv), Some(last)) = (&raw.flange, form, joints.last_mut()) {
@@ -386,9 +542,40 @@ impl Ctx<'_> {
             None => Pose::identity(),
         };
 
+        let configurations = self.configurations(&raw.configurations, &joints, &units)?;
+
+        let mut collision = match &raw.collision {
+            None => CollisionSpec::default(),
+            Some(c) => self.collision(c.get_ref(), &joints, &units)?,
+        };
+        collision.tool_shapes = self.tool_shapes(raw.tool.as_ref(), tool, &units)?;
+        Ok(RobotModel {
+            collision,
+            name,
+            description: robot.description,
+            source: robot.source,
+            base,
+            joints,
+            tool,
+            configurations,
+            ik,
+            path: None,
+            visuals: Default::default(),
+            warnings: Vec::new(),
+        })
+    }
+
+    /// The named configurations (`[configurations]`), in file order, checked against the
+    /// joints' limits, in SI units.
+    fn configurations(
+        &self,
+        raw: &BTreeMap<String, Spanned<Vec<Spanned<Real>>>>,
+        joints: &[Joint],
+        units: &Units,
+    ) -> Result<Vec<(String, Vec<Real>)>, ModelError> {
         let mut configurations = Vec::new();
         // The TOML table arrives sorted by name; keep the order the file lists them in.
-        let mut listed: Vec<_> = raw.configurations.iter().collect();
+        let mut listed: Vec<_> = raw.iter().collect();
         listed.sort_by_key(|(_, values)| values.span().start);
         for (cname, values) in listed {
             if values.get_ref().len() != joints.len() {
@@ -402,7 +589,7 @@ impl Ctx<'_> {
                 ));
             }
             let mut q = Vec::with_capacity(joints.len());
-            for (v, joint) in values.get_ref().iter().zip(&joints) {
+            for (v, joint) in values.get_ref().iter().zip(joints) {
                 self.finite(v, &[*v.get_ref()], "a configuration value")?;
                 let scale = if joint.motion.is_revolute() {
                     units.angle
@@ -427,12 +614,18 @@ impl Ctx<'_> {
             }
             configurations.push((cname.clone(), q));
         }
+        Ok(configurations)
+    }
 
-        let mut collision = match &raw.collision {
-            None => CollisionSpec::default(),
-            Some(c) => self.collision(c.get_ref(), &joints, &units)?,
-        };
-        for s in raw.tool.iter().flat_map(|t| &t.shape) {
+    /// The tool's shapes (`[[tool.shape]]`), poses in the flange frame.
+    fn tool_shapes(
+        &self,
+        raw: Option<&RawTool>,
+        tool: Pose,
+        units: &Units,
+    ) -> Result<Vec<PlacedShape>, ModelError> {
+        let mut shapes = Vec::new();
+        for s in raw.iter().flat_map(|t| &t.shape) {
             let sh = s.get_ref();
             if let Some(l) = &sh.link {
                 return Err(self.err(
@@ -440,7 +633,7 @@ impl Ctx<'_> {
                     "a [[tool.shape]] belongs to the tool: `link` goes in [[collision.shape]]",
                 ));
             }
-            let mut placed = self.shape(s, &units)?;
+            let mut placed = self.shape(s, units)?;
             match sh.frame.as_ref().map(|f| (f, f.get_ref().as_str())) {
                 None | Some((_, "flange")) => {}
                 Some((_, "tcp")) => placed.frame_from_shape = tool * placed.frame_from_shape,
@@ -451,20 +644,104 @@ impl Ctx<'_> {
                     ))
                 }
             }
-            collision.tool_shapes.push(placed);
+            shapes.push(placed);
         }
-        Ok(RobotModel {
-            collision,
-            name,
-            description: robot.description,
-            source: robot.source,
-            base,
-            joints,
-            tool,
-            configurations,
-            ik,
-            path: None,
-        })
+        Ok(shapes)
+    }
+
+    /// The IK structure a file names (`ik = "..."`), checked against [`super::IK_STRUCTURES`].
+    fn ik_name(&self, ik: Option<&Spanned<String>>) -> Result<Option<String>, ModelError> {
+        match ik {
+            None => Ok(None),
+            Some(k) if super::IK_STRUCTURES.contains(&k.get_ref().as_str()) => {
+                Ok(Some(k.get_ref().clone()))
+            }
+            Some(k) => Err(self.err(
+                k.span(),
+                format!(
+                    "unknown ik structure {:?}: expected one of {}",
+                    k.get_ref(),
+                    super::IK_STRUCTURES.join(", ")
+                ),
+            )),
+        }
+    }
+
+    fn build_wrapper(&self, raw: RawWrapper, opts: &LoadOptions) -> Result<RobotModel, ModelError> {
+        let u = raw.urdf.get_ref();
+        let here = match self.dir {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let file = here.join(u.file.get_ref());
+        if !file.is_file() {
+            return Err(self.err(
+                u.file.span(),
+                format!(
+                    "URDF file {} not found (`file` is relative to this file)",
+                    file.display()
+                ),
+            ));
+        }
+        let mut o = opts.clone();
+        if o.tip.is_none() {
+            o.tip = u.tip.as_ref().map(|t| t.get_ref().clone());
+        }
+        o.package_paths
+            .extend(u.package_paths.iter().map(|p| here.join(p.get_ref())));
+        let mut model = super::urdf::load_urdf(&file, &o)?;
+
+        let robot = raw.robot.as_ref().map(|r| r.get_ref());
+        if let Some(n) = robot.and_then(|r| r.name.as_ref()) {
+            let name = n.get_ref().trim();
+            if name.is_empty() {
+                return Err(self.err(n.span(), "robot name must not be empty"));
+            }
+            model.name = name.to_string();
+        }
+        if let Some(d) = robot.and_then(|r| r.description.clone()) {
+            model.description = d;
+        }
+        if let Some(s) = robot.and_then(|r| r.source.clone()) {
+            model.source = s;
+        }
+        model.ik = self.ik_name(robot.and_then(|r| r.ik.as_ref()))?;
+        let needs_units =
+            raw.tool.is_some() || !raw.configurations.is_empty() || raw.collision.is_some();
+        let units = match robot.and_then(|r| r.units.as_ref()) {
+            Some(u) => self.units(u)?,
+            None if needs_units => {
+                return Err(self.err(
+                    raw.robot.as_ref().map_or(raw.urdf.span(), |r| r.span()),
+                    "[tool], [collision] and [configurations] need the file's units: add `units = { length = \"mm\", angle = \"deg\" }` to [robot]",
+                ))
+            }
+            None => Units {
+                length: 1.0,
+                angle: 1.0,
+            },
+        };
+        if let Some(t) = &raw.tool {
+            let (tr, r) = self.tr_r(t.tr.as_ref(), t.r.as_ref(), &units)?;
+            model.tool = row_transform(tr, r);
+        }
+        model.collision.tool_shapes = self.tool_shapes(raw.tool.as_ref(), model.tool, &units)?;
+        if let Some(c) = &raw.collision {
+            let extra = self.collision(c.get_ref(), &model.joints, &units)?;
+            if !extra.link_radius.is_empty() {
+                model.collision.link_radius = extra.link_radius;
+            }
+            model.collision.allowed_pairs = extra.allowed_pairs;
+            let n = model.dof();
+            for (i, shapes) in extra.link_shapes.into_iter().enumerate() {
+                if !shapes.is_empty() {
+                    model.collision.link_shapes.resize(n, Vec::new());
+                    model.collision.link_shapes[i].extend(shapes);
+                }
+            }
+        }
+        model.configurations = self.configurations(&raw.configurations, &model.joints, &units)?;
+        Ok(model)
     }
 
     fn collision(
@@ -792,7 +1069,7 @@ impl Ctx<'_> {
             return Err(self.err(
                 j.name.span(),
                 format!(
-                    "joint {:?}: missing `motion` (one of Rx, Ry, Rz, Tx, Ty, Tz)",
+                    "joint {:?}: missing `motion` (one of Rx, Ry, Rz, Tx, Ty, Tz, or -Rx ... -Tz for an axis pointing the other way)",
                     j.name.get_ref()
                 ),
             ));
@@ -801,7 +1078,7 @@ impl Ctx<'_> {
             self.err(
                 m.span(),
                 format!(
-                    "unknown motion {:?}: expected one of Rx, Ry, Rz, Tx, Ty, Tz",
+                    "unknown motion {:?}: expected one of Rx, Ry, Rz, Tx, Ty, Tz (or -Rx ... -Tz for an axis pointing the other way)",
                     m.get_ref()
                 ),
             )

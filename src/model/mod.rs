@@ -16,69 +16,132 @@
 //! same chain on load (see [`dh`]).
 //!
 //! Everything here is SI: metres and radians. The file layer ([`file`]) converts from the
-//! units the file states.
+//! units the file states; [`urdf`] reads URDF files into the same model. Every robot is
+//! loaded through [`load_robot_file`], which picks the reader by the file's kind.
 
 pub mod dh;
 pub mod file;
+pub mod urdf;
 
 use crate::geometry::PlacedShape;
 use crate::math::{rot_x, rot_y, rot_z, translation, Axis, Pose, Real, Vec3};
 use std::path::PathBuf;
 
-pub use file::{line_column, load_robot, parse_robot, parse_robot_in};
+pub use file::{
+    line_column, load_robot, load_robot_file, parse_robot, parse_robot_in, LoadOptions, ModelError,
+};
 
-/// What a joint does to its frame.
+/// What a joint does to its frame: a rotation about, or a translation along, one of the
+/// frame's coordinate axes, pointing either way.
+///
+/// The negative forms (`-Rz`, `-Tx`, ...) are the lecture's motions about the axis pointing
+/// the other way: `-Rz` by `v` is `Rz` by `−v`, `-Tx` by `v` is `Tx` by `−v`. Everything that
+/// needs a joint's axis as a vector ([`Motion::direction`]: FK, the Jacobian, the IK
+/// geometry) gets the signed one; everything that only transforms goes through
+/// [`Motion::transform`] (or the kinematics layer's in-place `apply_motion`), which applies
+/// the sign in one place: `J(v) = positive(sign · v)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Motion {
     /// Rotation about the local axis (radians).
     Revolute(Axis),
     /// Translation along the local axis (metres).
     Prismatic(Axis),
+    /// Rotation about the negative local axis (`-Rx`, `-Ry`, `-Rz`).
+    RevoluteNeg(Axis),
+    /// Translation along the negative local axis (`-Tx`, `-Ty`, `-Tz`).
+    PrismaticNeg(Axis),
 }
 
 impl Motion {
-    /// Parses the lecture's motion names: `Rx`, `Ry`, `Rz`, `Tx`, `Ty`, `Tz`.
+    /// Parses the lecture's motion names: `Rx`, `Ry`, `Rz`, `Tx`, `Ty`, `Tz`, each optionally
+    /// with a leading `-` for the axis pointing the other way (`-Rz`).
     pub fn parse(s: &str) -> Option<Motion> {
+        let (negative, s) = match s.strip_prefix('-') {
+            Some(rest) => (true, rest),
+            None => (false, s),
+        };
         let axis = match s.get(1..) {
             Some("x") => Axis::X,
             Some("y") => Axis::Y,
             Some("z") => Axis::Z,
             _ => return None,
         };
-        match s.get(..1) {
-            Some("R") => Some(Motion::Revolute(axis)),
-            Some("T") => Some(Motion::Prismatic(axis)),
+        match (s.get(..1), negative) {
+            (Some("R"), false) => Some(Motion::Revolute(axis)),
+            (Some("T"), false) => Some(Motion::Prismatic(axis)),
+            (Some("R"), true) => Some(Motion::RevoluteNeg(axis)),
+            (Some("T"), true) => Some(Motion::PrismaticNeg(axis)),
             _ => None,
         }
     }
 
-    /// The motion's name as written in a joint table (`Rz`, `Tx`, ...).
+    /// The motion's name as written in a joint table (`Rz`, `Tx`, `-Ry`, ...).
     pub fn name(&self) -> String {
+        let sign = if self.is_negative() { "-" } else { "" };
+        let kind = if self.is_revolute() { 'R' } else { 'T' };
+        format!("{sign}{kind}{}", self.axis().letter())
+    }
+
+    /// The coordinate axis the joint moves about or along (unsigned: see
+    /// [`Motion::direction`] for the signed unit vector).
+    pub fn axis(&self) -> Axis {
         match self {
-            Motion::Revolute(a) => format!("R{}", a.letter()),
-            Motion::Prismatic(a) => format!("T{}", a.letter()),
+            Motion::Revolute(a)
+            | Motion::Prismatic(a)
+            | Motion::RevoluteNeg(a)
+            | Motion::PrismaticNeg(a) => *a,
         }
     }
 
-    /// The joint's axis in its own frame.
-    pub fn axis(&self) -> Axis {
-        match self {
-            Motion::Revolute(a) | Motion::Prismatic(a) => *a,
+    /// Whether the axis points the negative way (`-Rz`, `-Tx`).
+    pub fn is_negative(&self) -> bool {
+        matches!(self, Motion::RevoluteNeg(_) | Motion::PrismaticNeg(_))
+    }
+
+    /// +1 for a positive axis, −1 for a negative one.
+    pub fn sign(&self) -> Real {
+        if self.is_negative() {
+            -1.0
+        } else {
+            1.0
         }
+    }
+
+    /// The same motion about / along the positive axis: `J(v) = positive().transform(sign · v)`.
+    pub fn positive(&self) -> Motion {
+        match *self {
+            Motion::RevoluteNeg(a) => Motion::Revolute(a),
+            Motion::PrismaticNeg(a) => Motion::Prismatic(a),
+            m => m,
+        }
+    }
+
+    /// The joint's signed unit axis in its own frame (`-Rz`: `(0, 0, −1)`).
+    pub fn direction(&self) -> Vec3 {
+        self.axis().unit() * self.sign()
+    }
+
+    /// The joint's signed axis expressed in the world, given the rotation of its frame
+    /// (`world_from_link.rotation`): the frame's column of the axis, times the sign.
+    pub fn direction_in(&self, world_from_frame: &crate::math::Rotation) -> Vec3 {
+        let m = world_from_frame.matrix();
+        let a = self.axis().index();
+        Vec3::new(m[(0, a)], m[(1, a)], m[(2, a)]) * self.sign()
     }
 
     pub fn is_revolute(&self) -> bool {
-        matches!(self, Motion::Revolute(_))
+        matches!(self, Motion::Revolute(_) | Motion::RevoluteNeg(_))
     }
 
     /// The transform `J(v)` of this motion by `v` (radians or metres).
     pub fn transform(&self, v: Real) -> Pose {
-        match self {
+        let v = self.sign() * v;
+        match self.positive() {
             Motion::Revolute(Axis::X) => crate::math::pure_rotation(rot_x(v)),
             Motion::Revolute(Axis::Y) => crate::math::pure_rotation(rot_y(v)),
             Motion::Revolute(Axis::Z) => crate::math::pure_rotation(rot_z(v)),
-            Motion::Prismatic(a) => {
-                let t = a.unit() * v;
+            m => {
+                let t = m.axis().unit() * v;
                 translation(t.x, t.y, t.z)
             }
         }
@@ -114,6 +177,9 @@ pub struct Joint {
     pub max_velocity: Real,
     /// Maximum acceleration (rad/s² or m/s²).
     pub max_acceleration: Real,
+    /// Maximum jerk (rad/s³ or m/s³), where the robot file gives one (a URDF 1.2 `jerk`, a
+    /// TOML `max_jerk`); `None`: the motion profile's own setting applies.
+    pub max_jerk: Option<Real>,
 }
 
 /// Names accepted for `[robot] ik = "..."`: the closed-form structures, or `numeric` to
@@ -170,6 +236,54 @@ pub struct RobotModel {
     /// Collision geometry data from the optional `[collision]` table (plain numbers; the
     /// world layer builds shapes from it).
     pub collision: CollisionSpec,
+    /// What the robot looks like, for drawing only (a URDF's `<visual>` elements); empty for
+    /// robots whose file describes none, which are drawn from their collision shapes.
+    pub visuals: Visuals,
+    /// What loading noticed without failing (a URDF mesh file that does not exist, ...), one
+    /// sentence each naming the file and the link; the command line prints them.
+    pub warnings: Vec<String>,
+}
+
+/// A shape to draw and its colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisualShape {
+    /// The shape and its pose in the frame of the body it belongs to (see [`Visuals`]).
+    pub placed: PlacedShape,
+    /// Red, green, blue, alpha, each 0 … 1 (a URDF `<material>` colour, else the mesh file's
+    /// own colour, else [`DEFAULT_VISUAL_RGBA`]).
+    pub rgba: [f32; 4],
+}
+
+/// Colour of a visual shape whose file gives none: a light grey, opaque.
+pub const DEFAULT_VISUAL_RGBA: [f32; 4] = [0.7, 0.7, 0.7, 1.0];
+
+/// A robot's visual geometry (plain data for the live view, the recording and pictures), in
+/// the frames forward kinematics reports:
+///
+/// * `base`: shapes fixed to the robot's world frame (the frame `RobotModel::base` is given
+///   in; for a URDF, its root link), so `world_from_shape = world_from_robot · frame_from_shape`;
+/// * `links[i]`: shapes moving with link i (empty, or one list per joint), poses in FK's
+///   `world_from_link[i]`: `world_from_shape = world_from_link[i] · frame_from_shape`.
+///
+/// A URDF link between two joints belongs to the joint before it; links hanging off the
+/// chain (a gripper's fingers) are drawn where loading held their joints (see the URDF
+/// module). Meshes are in metres with the URDF's `scale` applied.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Visuals {
+    pub base: Vec<VisualShape>,
+    pub links: Vec<Vec<VisualShape>>,
+}
+
+impl Visuals {
+    /// Whether the robot file describes no visual geometry.
+    pub fn is_empty(&self) -> bool {
+        self.base.is_empty() && self.links.iter().all(Vec::is_empty)
+    }
+
+    /// The visual shapes of link `i`.
+    pub fn of_link(&self, i: usize) -> &[VisualShape] {
+        self.links.get(i).map(Vec::as_slice).unwrap_or(&[])
+    }
 }
 
 /// What a robot file says about its collision geometry (`[collision]` and `[[tool.shape]]`):
@@ -286,9 +400,33 @@ mod tests {
     fn motion_names_round_trip() {
         for n in ["Rx", "Ry", "Rz", "Tx", "Ty", "Tz"] {
             assert_eq!(Motion::parse(n).unwrap().name(), n);
+            let neg = format!("-{n}");
+            let m = Motion::parse(&neg).unwrap();
+            assert_eq!(m.name(), neg);
+            assert!(m.is_negative() && m.sign() == -1.0);
+            assert_eq!(m.is_revolute(), n.starts_with('R'));
         }
-        for bad in ["", "R", "Rw", "rz", "Qx", "Rzz"] {
+        for bad in [
+            "", "R", "Rw", "rz", "Qx", "Rzz", "-", "--Rz", "+Rz", "-rz", "R-z",
+        ] {
             assert_eq!(Motion::parse(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn a_negative_axis_is_the_positive_motion_reversed() {
+        // -Rz by v rotates about (0, 0, -1): a point on +x goes towards -y for v > 0.
+        let p = Motion::parse("-Rz").unwrap().transform(PI / 2.0)
+            * nalgebra::Point3::new(1.0, 0.0, 0.0);
+        assert!((p.coords - Vec3::new(0.0, -1.0, 0.0)).norm() < 1e-15, "{p}");
+        let p = Motion::parse("-Ty").unwrap().transform(0.25) * nalgebra::Point3::origin();
+        assert_eq!(p.coords, Vec3::new(0.0, -0.25, 0.0));
+        for m in ["-Rx", "-Ry", "-Rz", "-Tx", "-Ty", "-Tz"] {
+            let m = Motion::parse(m).unwrap();
+            let a = m.transform(0.7).to_homogeneous();
+            let b = m.positive().transform(-0.7).to_homogeneous();
+            assert!((a - b).abs().max() < 1e-15, "{m:?}");
+            assert_eq!(m.direction(), -m.positive().direction());
         }
     }
 

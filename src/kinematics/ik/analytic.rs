@@ -1386,6 +1386,7 @@ mod tests {
                 limits: Range { min, max },
                 max_velocity: 1.0,
                 max_acceleration: 1.0,
+                max_jerk: None,
             };
             for i in -400..=400 {
                 let v = wrap_angle(i as Real * 0.0123);

@@ -32,7 +32,7 @@ impl ZeroGeometry {
             .joints
             .iter()
             .zip(&data.world_from_link)
-            .map(|(j, f)| f.rotation.matrix().column(j.motion.axis().index()).into())
+            .map(|(j, f)| j.motion.direction_in(&f.rotation))
             .collect();
         let p = data
             .world_from_link
