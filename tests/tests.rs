@@ -29,3 +29,5 @@ mod world;
 mod log;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
 mod repl;
+// URDF robots against k and the TOML robots, convert, negative axes, bad input, fuzzing.
+mod urdf;

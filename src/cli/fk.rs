@@ -3,24 +3,23 @@
 use super::joints::{joint_vector, warn_outside_limits};
 use robosim::kinematics::{forward_kinematics, FkData};
 use robosim::math::{pose_to_matrix, quat_from_rotation, quat_to_wxyz, ypr_from_rotation, Pose};
-use robosim::model::{fmt_joint, load_robot};
+use robosim::model::{fmt_joint, RobotModel};
 use std::process::ExitCode;
 
-pub fn fk(robot: &str, joints: &str, deg: bool, json: bool) -> anyhow::Result<ExitCode> {
-    let model = load_robot(&super::robot_path(robot))?;
-    let q = joint_vector(&model, "--joints", joints, deg)?;
-    warn_outside_limits(&model, &q);
-    let mut data = FkData::new(&model);
-    forward_kinematics(&model, &mut data, &q)?;
+pub fn fk(model: &RobotModel, joints: &str, deg: bool, json: bool) -> anyhow::Result<ExitCode> {
+    let q = joint_vector(model, "--joints", joints, deg)?;
+    warn_outside_limits(model, &q);
+    let mut data = FkData::new(model);
+    forward_kinematics(model, &mut data, &q)?;
     if json {
         let frames: Vec<_> = data
-            .frames(&model)
+            .frames(model)
             .map(|(name, pose)| serde_json::json!({ "name": name, "pose": rows(&pose) }))
             .collect();
         let out = serde_json::json!({ "tcp": rows(&data.world_from_tcp), "frames": frames });
         println!("{out}");
     } else {
-        print_text(&model, &q, &data.world_from_tcp);
+        print_text(model, &q, &data.world_from_tcp);
     }
     Ok(ExitCode::SUCCESS)
 }

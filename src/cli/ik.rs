@@ -12,13 +12,13 @@ use robosim::kinematics::ik::{
     IkError, IkSolution, NumericIk, NumericIkData, NumericIkOptions,
 };
 use robosim::math::{pose_from_matrix, Mat4, Pose};
-use robosim::model::{load_robot, RobotModel};
+use robosim::model::RobotModel;
 use serde_json::{json, Value};
 use std::process::ExitCode;
 
 /// The parsed `ik` arguments.
 pub struct IkArgs<'a> {
-    pub robot: &'a str,
+    pub model: &'a RobotModel,
     pub pose_json: &'a str,
     pub all: bool,
     pub near: Option<&'a str>,
@@ -27,13 +27,13 @@ pub struct IkArgs<'a> {
 }
 
 pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
-    let model = load_robot(&super::robot_path(args.robot))?;
+    let model = args.model;
     let target = parse_pose(args.pose_json)?;
     let near = args
         .near
-        .map(|s| joint_vector(&model, "--near", s, args.deg))
+        .map(|s| joint_vector(model, "--near", s, args.deg))
         .transpose()?;
-    match AnalyticIk::new(&model) {
+    match AnalyticIk::new(model) {
         Ok(solver) => {
             let expand = if args.all {
                 Expand::AllTurns
@@ -41,7 +41,7 @@ pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
                 Expand::OnePerBranch
             };
             let mut solutions = Vec::new();
-            if let Err(e) = solver.solve(&model, &target, expand, &mut solutions) {
+            if let Err(e) = solver.solve(model, &target, expand, &mut solutions) {
                 eprintln!("error: {e}");
                 return Ok(ExitCode::from(1));
             }
@@ -54,11 +54,11 @@ pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
                 let out = json!({ "solver": solver.structure.name(), "solutions": list });
                 println!("{out}");
             } else {
-                print_table(&model, &header, &solutions);
+                print_table(model, &header, &solutions);
             }
             Ok(ExitCode::SUCCESS)
         }
-        Err(IkError::NoClosedForm { .. }) => numeric(&model, &target, near, args.json),
+        Err(IkError::NoClosedForm { .. }) => numeric(model, &target, near, args.json),
         Err(e) => Err(e.into()),
     }
 }

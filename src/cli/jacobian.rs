@@ -6,7 +6,7 @@ use robosim::kinematics::singularity::singularities;
 use robosim::kinematics::{
     condition_number, jacobian, manipulability, JacobianData, JacobianFrame,
 };
-use robosim::model::load_robot;
+use robosim::model::RobotModel;
 use serde_json::json;
 use std::process::ExitCode;
 
@@ -16,27 +16,26 @@ const SINGULARITY_TOL: f64 = 1e-6;
 const ROW_NAMES: [&str; 6] = ["vx", "vy", "vz", "wx", "wy", "wz"];
 
 pub fn jacobian_cmd(
-    robot: &str,
+    model: &RobotModel,
     joints: &str,
     deg: bool,
     tool: bool,
     json: bool,
 ) -> anyhow::Result<ExitCode> {
-    let model = load_robot(&super::robot_path(robot))?;
-    let q = joint_vector(&model, "--joints", joints, deg)?;
-    warn_outside_limits(&model, &q);
+    let q = joint_vector(model, "--joints", joints, deg)?;
+    warn_outside_limits(model, &q);
     let frame = if tool {
         JacobianFrame::Tool
     } else {
         JacobianFrame::Base
     };
     let frame_name = if tool { "tool" } else { "base" };
-    let mut data = JacobianData::new(&model);
-    jacobian(&model, &mut data, &q, frame)?;
+    let mut data = JacobianData::new(model);
+    jacobian(model, &mut data, &q, frame)?;
     let j = &data.j;
     let w = manipulability(j);
     let cond = condition_number(j);
-    let found = singularities(&model, &q, SINGULARITY_TOL)?;
+    let found = singularities(model, &q, SINGULARITY_TOL)?;
     if json {
         let rows: Vec<Vec<f64>> = (0..6)
             .map(|r| (0..j.ncols()).map(|c| j[(r, c)]).collect())

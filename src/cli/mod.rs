@@ -1,10 +1,11 @@
 //! The command line: argument parsing (clap) and the subcommands `run`, `repl`, `check`, `fk`,
-//! `ik`, `jacobian` and `log`.
+//! `ik`, `jacobian`, `convert` and `log`.
 //!
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
 
 mod check;
+mod convert;
 mod fk;
 mod ik;
 mod jacobian;
@@ -28,6 +29,51 @@ struct Cli {
     command: Command,
 }
 
+/// How a robot file is read: what only a URDF needs.
+#[derive(clap::Args, Clone, Default)]
+pub struct RobotArgs {
+    /// URDF: the link the arm ends at (its flange or TCP); needed when the tree has several leaves.
+    #[arg(long, value_name = "LINK")]
+    tip: Option<String>,
+    /// URDF: a directory `package://NAME/...` mesh names are looked up in (repeatable; searched
+    /// before ROS_PACKAGE_PATH).
+    #[arg(long = "package-path", value_name = "DIR")]
+    package_path: Vec<PathBuf>,
+}
+
+impl RobotArgs {
+    /// The load options: `--tip`, then `--package-path` and `ROS_PACKAGE_PATH` in that order.
+    fn load_options(&self, kinematics_only: bool) -> robosim::model::LoadOptions {
+        let mut package_paths = self.package_path.clone();
+        if let Some(env) = std::env::var_os("ROS_PACKAGE_PATH") {
+            package_paths.extend(std::env::split_paths(&env).filter(|p| !p.as_os_str().is_empty()));
+        }
+        let base = if kinematics_only {
+            robosim::model::LoadOptions::kinematics_only()
+        } else {
+            robosim::model::LoadOptions::default()
+        };
+        robosim::model::LoadOptions {
+            tip: self.tip.clone(),
+            package_paths,
+            ..base
+        }
+    }
+}
+
+/// Loads the robot a command names (a file, or a name in robots/) for its kinematics, and
+/// prints what loading warned about on standard error.
+pub fn load_robot_arg(
+    arg: &str,
+    args: &RobotArgs,
+) -> Result<robosim::model::RobotModel, robosim::model::ModelError> {
+    let model = robosim::model::load_robot_file(&robot_path(arg), &args.load_options(true))?;
+    for w in &model.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(model)
+}
+
 /// Options shared by the commands that run scripts.
 #[derive(clap::Args, Clone)]
 pub struct ScriptArgs {
@@ -43,6 +89,8 @@ pub struct ScriptArgs {
     /// Scene file (TOML) with the cell's objects; every move is checked against it.
     #[arg(long, value_name = "FILE")]
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    urdf: RobotArgs,
 }
 
 impl ScriptArgs {
@@ -52,7 +100,29 @@ impl ScriptArgs {
             robots_dir: self.robots_dir.clone(),
             max_operations: self.max_operations,
             scene: self.scene.clone(),
+            robot_options: self.urdf.load_options(false),
             ..Default::default()
+        }
+    }
+
+    /// A URDF (or URDF wrapper) given with `--robot`, loaded once up front so that what
+    /// loading warns about (a missing mesh file) is printed before the program runs; an
+    /// error is left to the script, which reports it where the robot is first used.
+    fn warn_about_robot(&self) {
+        let Some(path) = &self.robot else { return };
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let urdf = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+            || text.trim_start().starts_with('<')
+            || text.lines().any(|l| l.trim() == "[urdf]");
+        if !urdf {
+            return;
+        }
+        if let Ok(model) = robosim::model::load_robot_file(path, &self.urdf.load_options(false)) {
+            for w in &model.warnings {
+                eprintln!("warning: {w}");
+            }
         }
     }
 }
@@ -128,10 +198,23 @@ enum Command {
         #[command(flatten)]
         args: ScriptArgs,
     },
+    /// Write a robot (a URDF, or any robot file) as the lecture's joint table (TOML, mm, deg).
+    Convert {
+        /// Robot file: a URDF, a URDF wrapper or a TOML robot.
+        robot: String,
+        #[command(flatten)]
+        urdf: RobotArgs,
+        /// Write to this file (mesh paths relative to it) instead of standard output
+        /// (mesh paths absolute).
+        #[arg(long, short, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
     /// Forward kinematics: print the TCP pose for given joint values.
     Fk {
         /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
         robot: String,
+        #[command(flatten)]
+        urdf: RobotArgs,
         /// Joint values, comma-separated: radians (metres for prismatic joints).
         #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
         joints: String,
@@ -146,6 +229,8 @@ enum Command {
     Ik {
         /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
         robot: String,
+        #[command(flatten)]
+        urdf: RobotArgs,
         /// Target TCP pose: a 4×4 row-major homogeneous matrix in metres, as JSON.
         #[arg(long, value_name = "MATRIX", allow_hyphen_values = true)]
         pose_json: String,
@@ -166,6 +251,8 @@ enum Command {
     Jacobian {
         /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
         robot: String,
+        #[command(flatten)]
+        urdf: RobotArgs,
         /// Joint values, comma-separated: radians (metres for prismatic joints).
         #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
         joints: String,
@@ -186,6 +273,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run { script, args, log } => {
+            args.warn_about_robot();
             let opts = robosim::script::ScriptOptions {
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
@@ -197,13 +285,16 @@ pub fn run() -> anyhow::Result<ExitCode> {
             };
             run::run(&script, &opts)
         }
-        Command::Repl { args, points, log } => repl::repl(
-            robosim::script::ScriptOptions {
-                log,
-                ..args.options()
-            },
-            points,
-        ),
+        Command::Repl { args, points, log } => {
+            args.warn_about_robot();
+            repl::repl(
+                robosim::script::ScriptOptions {
+                    log,
+                    ..args.options()
+                },
+                points,
+            )
+        }
         Command::Log { command } => match command {
             LogCommand::Info { file } => log::info(&file),
             LogCommand::Export {
@@ -215,21 +306,28 @@ pub fn run() -> anyhow::Result<ExitCode> {
             LogCommand::Recover { input, output } => log::recover(&input, &output),
         },
         Command::Check { paths, args } => check::check(&paths, &args.options()),
+        Command::Convert {
+            robot,
+            urdf,
+            output,
+        } => convert::convert(&robot, &urdf, output.as_deref()),
         Command::Fk {
             robot,
+            urdf,
             joints,
             deg,
             json,
-        } => fk::fk(&robot, &joints, deg, json),
+        } => fk::fk(&load_robot_arg(&robot, &urdf)?, &joints, deg, json),
         Command::Ik {
             robot,
+            urdf,
             pose_json,
             all,
             near,
             deg,
             json,
         } => ik::ik(&ik::IkArgs {
-            robot: &robot,
+            model: &load_robot_arg(&robot, &urdf)?,
             pose_json: &pose_json,
             all,
             near: near.as_deref(),
@@ -238,20 +336,31 @@ pub fn run() -> anyhow::Result<ExitCode> {
         }),
         Command::Jacobian {
             robot,
+            urdf,
             joints,
             deg,
             tool,
             json,
-        } => jacobian::jacobian_cmd(&robot, &joints, deg, tool, json),
+        } => jacobian::jacobian_cmd(&load_robot_arg(&robot, &urdf)?, &joints, deg, tool, json),
     }
 }
 
-/// Resolves a robot argument: an existing path, or a bare name looked up as `robots/NAME.toml`.
+/// Resolves a robot argument: an existing path, or a bare name looked up as
+/// `robots/NAME.toml` (or `robots/NAME.urdf` when only that exists).
 pub fn robot_path(arg: &str) -> PathBuf {
     let p = PathBuf::from(arg);
-    if p.exists() || arg.contains('/') || arg.ends_with(".toml") {
+    let has_ext = [".toml", ".urdf", ".xacro", ".xml"]
+        .iter()
+        .any(|e| arg.ends_with(e));
+    if p.exists() || arg.contains('/') || has_ext {
         p
     } else {
-        PathBuf::from("robots").join(format!("{arg}.toml"))
+        let toml = PathBuf::from("robots").join(format!("{arg}.toml"));
+        let urdf = PathBuf::from("robots").join(format!("{arg}.urdf"));
+        if !toml.exists() && urdf.exists() {
+            urdf
+        } else {
+            toml
+        }
     }
 }

@@ -74,7 +74,7 @@
 //! `--package-path` directories are searched before `package_paths`.
 
 use super::dh::{self, DhConvention, DhRow};
-use super::{row_transform, CollisionSpec, Joint, Motion, Range, RobotModel};
+use super::{row_transform, CollisionSpec, Joint, MeshSource, Motion, Range, RobotModel};
 use crate::geometry::{PlacedShape, Shape};
 use crate::math::{Pose, Real, Vec3};
 use serde::Deserialize;
@@ -548,7 +548,8 @@ impl Ctx<'_> {
             None => CollisionSpec::default(),
             Some(c) => self.collision(c.get_ref(), &joints, &units)?,
         };
-        collision.tool_shapes = self.tool_shapes(raw.tool.as_ref(), tool, &units)?;
+        collision.tool_shapes =
+            self.tool_shapes(raw.tool.as_ref(), tool, &units, &mut collision.mesh_sources)?;
         Ok(RobotModel {
             collision,
             name,
@@ -617,12 +618,14 @@ impl Ctx<'_> {
         Ok(configurations)
     }
 
-    /// The tool's shapes (`[[tool.shape]]`), poses in the flange frame.
+    /// The tool's shapes (`[[tool.shape]]`), poses in the flange frame; their mesh files are
+    /// added to `sources`.
     fn tool_shapes(
         &self,
         raw: Option<&RawTool>,
         tool: Pose,
         units: &Units,
+        sources: &mut Vec<MeshSource>,
     ) -> Result<Vec<PlacedShape>, ModelError> {
         let mut shapes = Vec::new();
         for s in raw.iter().flat_map(|t| &t.shape) {
@@ -633,7 +636,15 @@ impl Ctx<'_> {
                     "a [[tool.shape]] belongs to the tool: `link` goes in [[collision.shape]]",
                 ));
             }
-            let mut placed = self.shape(s, units)?;
+            let (mut placed, source) = self.shape(s, units)?;
+            if let Some((file, scale)) = source {
+                sources.push(MeshSource {
+                    link: None,
+                    shape: shapes.len(),
+                    file,
+                    scale: Vec3::repeat(scale),
+                });
+            }
             match sh.frame.as_ref().map(|f| (f, f.get_ref().as_str())) {
                 None | Some((_, "flange")) => {}
                 Some((_, "tcp")) => placed.frame_from_shape = tool * placed.frame_from_shape,
@@ -725,7 +736,10 @@ impl Ctx<'_> {
             let (tr, r) = self.tr_r(t.tr.as_ref(), t.r.as_ref(), &units)?;
             model.tool = row_transform(tr, r);
         }
-        model.collision.tool_shapes = self.tool_shapes(raw.tool.as_ref(), model.tool, &units)?;
+        let mut tool_sources = Vec::new();
+        model.collision.tool_shapes =
+            self.tool_shapes(raw.tool.as_ref(), model.tool, &units, &mut tool_sources)?;
+        model.collision.mesh_sources.extend(tool_sources);
         if let Some(c) = &raw.collision {
             let extra = self.collision(c.get_ref(), &model.joints, &units)?;
             if !extra.link_radius.is_empty() {
@@ -734,10 +748,18 @@ impl Ctx<'_> {
             model.collision.allowed_pairs = extra.allowed_pairs;
             let n = model.dof();
             for (i, shapes) in extra.link_shapes.into_iter().enumerate() {
-                if !shapes.is_empty() {
-                    model.collision.link_shapes.resize(n, Vec::new());
-                    model.collision.link_shapes[i].extend(shapes);
+                if shapes.is_empty() {
+                    continue;
                 }
+                model.collision.link_shapes.resize(n, Vec::new());
+                let before = model.collision.link_shapes[i].len();
+                for src in extra.mesh_sources.iter().filter(|m| m.link == Some(i)) {
+                    model.collision.mesh_sources.push(MeshSource {
+                        shape: before + src.shape,
+                        ..src.clone()
+                    });
+                }
+                model.collision.link_shapes[i].extend(shapes);
             }
         }
         model.configurations = self.configurations(&raw.configurations, &model.joints, &units)?;
@@ -819,16 +841,30 @@ impl Ctx<'_> {
                     "a link shape's pose is always in its link frame: `frame` belongs in [[tool.shape]]",
                 ));
             }
-            let placed = self.shape(s, units)?;
+            let (placed, source) = self.shape(s, units)?;
             spec.link_shapes.resize(joints.len(), Vec::new());
+            if let Some((file, scale)) = source {
+                spec.mesh_sources.push(MeshSource {
+                    link: Some(i),
+                    shape: spec.link_shapes[i].len(),
+                    file,
+                    scale: Vec3::repeat(scale),
+                });
+            }
             spec.link_shapes[i].push(placed);
         }
         Ok(spec)
     }
 
     /// An explicit shape: its kind, dimensions (length unit, positive), mesh file and pose
-    /// (`tr` in the length unit, `r` in the angle unit, `Trans · Rx · Ry · Rz`).
-    fn shape(&self, s: &Spanned<RawShape>, units: &Units) -> Result<PlacedShape, ModelError> {
+    /// (`tr` in the length unit, `r` in the angle unit, `Trans · Rx · Ry · Rz`); for a mesh
+    /// also the file read and its scale to metres.
+    #[allow(clippy::type_complexity)]
+    fn shape(
+        &self,
+        s: &Spanned<RawShape>,
+        units: &Units,
+    ) -> Result<(PlacedShape, Option<(PathBuf, Real)>), ModelError> {
         let sh = s.get_ref();
         let kind = sh.shape.get_ref().as_str();
         let keys: [(&str, Option<ByteRange<usize>>); 5] = [
@@ -887,6 +923,7 @@ impl Ctx<'_> {
                 ))
             }
         };
+        let mut source = None;
         let geometry = match kind {
             "box" => {
                 let Some(size) = &sh.size else {
@@ -920,17 +957,25 @@ impl Ctx<'_> {
                 radius: positive(&sh.radius, "radius", false)?,
                 height: positive(&sh.height, "height", true)?,
             },
-            _ => self.mesh(sh, units)?,
+            _ => {
+                let (g, path, scale) = self.mesh(sh, units)?;
+                source = Some((path, scale));
+                g
+            }
         };
         let (t, r) = self.tr_r(sh.tr.as_ref(), sh.r.as_ref(), units)?;
-        Ok(PlacedShape {
-            frame_from_shape: row_transform(t, r),
-            shape: geometry,
-        })
+        Ok((
+            PlacedShape {
+                frame_from_shape: row_transform(t, r),
+                shape: geometry,
+            },
+            source,
+        ))
     }
 
-    /// A mesh shape: the file (relative to the robot file), its length unit and scale.
-    fn mesh(&self, sh: &RawShape, units: &Units) -> Result<Shape, ModelError> {
+    /// A mesh shape: the file (relative to the robot file), its length unit and scale; with
+    /// the path read and the scale to metres.
+    fn mesh(&self, sh: &RawShape, units: &Units) -> Result<(Shape, PathBuf, Real), ModelError> {
         let Some(file) = &sh.file else {
             return Err(self.err(
                 sh.shape.span(),
@@ -972,10 +1017,14 @@ impl Ctx<'_> {
         let path = dir.join(file.get_ref());
         let (vertices, triangles) = crate::geometry::mesh::load_mesh(&path, unit * scale)
             .map_err(|m| self.err(file.span(), m))?;
-        Ok(Shape::Mesh {
-            vertices,
-            triangles,
-        })
+        Ok((
+            Shape::Mesh {
+                vertices,
+                triangles,
+            },
+            path,
+            unit * scale,
+        ))
     }
 
     fn units(&self, u: &Spanned<RawUnits>) -> Result<Units, ModelError> {

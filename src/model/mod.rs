@@ -304,6 +304,22 @@ pub struct CollisionSpec {
     pub link_shapes: Vec<Vec<PlacedShape>>,
     /// The tool's shapes (`[[tool.shape]]`), poses in the flange frame.
     pub tool_shapes: Vec<PlacedShape>,
+    /// Where the explicit mesh shapes came from (file and scale), so a robot can be written
+    /// back out (`robosim convert`); collision checks do not use it.
+    pub mesh_sources: Vec<MeshSource>,
+}
+
+/// The file an explicit mesh shape was read from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshSource {
+    /// The link (joint index) the shape belongs to, `None` for the tool.
+    pub link: Option<usize>,
+    /// Index of the shape in that link's (or the tool's) list.
+    pub shape: usize,
+    /// The mesh file as found on disk.
+    pub file: PathBuf,
+    /// The scale applied to the file's coordinates to get metres, per axis.
+    pub scale: Vec3,
 }
 
 impl CollisionSpec {

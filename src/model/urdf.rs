@@ -61,7 +61,8 @@
 
 use super::file::{LoadOptions, ModelError};
 use super::{
-    CollisionSpec, Joint, Motion, Range, RobotModel, VisualShape, Visuals, DEFAULT_VISUAL_RGBA,
+    CollisionSpec, Joint, MeshSource, Motion, Range, RobotModel, VisualShape, Visuals,
+    DEFAULT_VISUAL_RGBA,
 };
 use crate::geometry::{mesh, PlacedShape, Shape};
 use crate::math::{
@@ -701,23 +702,32 @@ impl Ctx<'_> {
                 continue;
             };
             for c in &link.collision {
-                let Some(shape) = self.shape(&link.name, &c.geometry, true)? else {
+                let Body::Link(i) = body else {
+                    continue; // the base has no collision body
+                };
+                let Some((shape, _, file)) = self.shape(&link.name, &c.geometry, true)? else {
                     continue;
                 };
-                let placed_shape = PlacedShape {
-                    frame_from_shape: body_from_link * pose_of(&c.origin),
-                    shape: shape.0,
-                };
-                if let Body::Link(i) = body {
-                    collision.link_shapes.resize(n, Vec::new());
-                    collision.link_shapes[i].push(placed_shape);
+                collision.link_shapes.resize(n, Vec::new());
+                if let (Some(file), urdf_rs::Geometry::Mesh { scale, .. }) = (file, &c.geometry) {
+                    collision.mesh_sources.push(MeshSource {
+                        link: Some(i),
+                        shape: collision.link_shapes[i].len(),
+                        file,
+                        scale: scale.map(|s| Vec3::from(*s)).unwrap_or(Vec3::repeat(1.0)),
+                    });
                 }
+                collision.link_shapes[i].push(PlacedShape {
+                    frame_from_shape: body_from_link * pose_of(&c.origin),
+                    shape,
+                });
             }
             if !self.opts.visuals {
                 continue;
             }
             for v in &link.visual {
-                let Some((shape, mesh_rgba)) = self.shape(&link.name, &v.geometry, false)? else {
+                let Some((shape, mesh_rgba, _)) = self.shape(&link.name, &v.geometry, false)?
+                else {
                     continue;
                 };
                 let rgba = self.material_rgba(v.material.as_ref()).or(mesh_rgba);
@@ -918,13 +928,14 @@ impl Ctx<'_> {
     }
 
     /// A URDF geometry as a shape (metres); `None` when its mesh file is missing (with a
-    /// warning) or meshes are not loaded. The second value is a mesh file's own colour.
+    /// warning) or meshes are not loaded. With it a mesh file's own colour and its path.
+    #[allow(clippy::type_complexity)]
     fn shape(
         &mut self,
         link: &str,
         g: &urdf_rs::Geometry,
         collision: bool,
-    ) -> Result<Option<(Shape, Option<[f32; 4]>)>, ModelError> {
+    ) -> Result<Option<(Shape, Option<[f32; 4]>, Option<PathBuf>)>, ModelError> {
         let positive = |what: &str, v: Real| {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
@@ -977,6 +988,7 @@ impl Ctx<'_> {
                                 triangles: m.triangles,
                             },
                             m.rgba,
+                            Some(path),
                         )))
                     }
                     Err(e) if collision => {
@@ -992,7 +1004,7 @@ impl Ctx<'_> {
                 }
             }
         };
-        Ok(Some((shape, None)))
+        Ok(Some((shape, None, None)))
     }
 
     /// A visual's colour: its own `<color>`, else the robot-level material of that name.

@@ -68,6 +68,8 @@ pub struct ScriptOptions {
     pub log: Option<PathBuf>,
     /// Recording rates, for `log` and for `start_log()`.
     pub log_rate: RecordRate,
+    /// How robot files are read: a URDF's `--tip` (for the `--robot` file) and package paths.
+    pub robot_options: crate::model::LoadOptions,
 }
 
 impl Default for ScriptOptions {
@@ -79,6 +81,7 @@ impl Default for ScriptOptions {
             scene: None,
             log: None,
             log_rate: RecordRate::default(),
+            robot_options: crate::model::LoadOptions::default(),
         }
     }
 }
@@ -228,6 +231,7 @@ fn build_engine(
         robot: opts.robot.clone(),
         robots_dir: opts.robots_dir.clone(),
         scene: opts.scene.clone(),
+        options: opts.robot_options.clone(),
     };
     let cell = bindings::register_all(&mut engine, Rc::new(files), import_dir);
     let journal = journal::Journal::new();

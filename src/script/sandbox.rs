@@ -98,24 +98,53 @@ impl ModuleResolver for ImportResolver {
 pub struct RobotFiles {
     /// The file given with `--robot`.
     pub robot: Option<PathBuf>,
-    /// Where `load_robot("name")` looks for `name.toml`.
+    /// Where `load_robot("name")` looks for `name.toml` (or `name.urdf`).
     pub robots_dir: PathBuf,
     /// The scene given with `--scene`, loaded into every controller the program creates.
     pub scene: Option<PathBuf>,
+    /// How robot files are read (`--tip` applies to the `--robot` file only; package paths
+    /// to every file).
+    pub options: crate::model::LoadOptions,
 }
 
 impl RobotFiles {
-    /// The path of robot `name` (a bare name such as `ur5`, optionally with `.toml`).
+    /// Loads a robot file found by [`RobotFiles::by_name`] or [`RobotFiles::given`].
+    pub fn load(&self, path: &Path) -> Result<crate::model::RobotModel, crate::model::ModelError> {
+        let given = self
+            .robot
+            .as_deref()
+            .is_some_and(|g| g == path || g.canonicalize().ok() == path.canonicalize().ok());
+        if given {
+            crate::model::load_robot_file(path, &self.options)
+        } else {
+            let opts = crate::model::LoadOptions {
+                tip: None,
+                ..self.options.clone()
+            };
+            crate::model::load_robot_file(path, &opts)
+        }
+    }
+
+    /// The path of robot `name` (a bare name such as `ur5`, optionally with `.toml`, or a
+    /// URDF's name with `.urdf`; a bare name without a `NAME.toml` may be `NAME.urdf`).
     pub fn by_name(&self, name: &str) -> Result<PathBuf, String> {
-        let bare = name.strip_suffix(".toml").unwrap_or(name);
+        let (bare, ext) = match (name.strip_suffix(".toml"), name.strip_suffix(".urdf")) {
+            (Some(b), _) => (b, "toml"),
+            (_, Some(b)) => (b, "urdf"),
+            _ => {
+                let urdf_only = !self.robots_dir.join(format!("{name}.toml")).exists()
+                    && self.robots_dir.join(format!("{name}.urdf")).exists();
+                (name, if urdf_only { "urdf" } else { "toml" })
+            }
+        };
         let ok_char = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.';
         if bare.is_empty() || bare.starts_with('.') || !bare.chars().all(ok_char) {
             return Err(format!(
-                "load_robot({name:?}): expected a bare robot name such as \"ur5\" (letters, digits, `_`, `-`; no paths), looked up as NAME.toml in {}",
+                "load_robot({name:?}): expected a bare robot name such as \"ur5\" (letters, digits, `_`, `-`; no paths), looked up as NAME.toml (or NAME.urdf) in {}",
                 self.robots_dir.display()
             ));
         }
-        let file = self.robots_dir.join(format!("{bare}.toml"));
+        let file = self.robots_dir.join(format!("{bare}.{ext}"));
         let dir = self.robots_dir.canonicalize().map_err(|e| {
             format!(
                 "load_robot({name:?}): cannot open the robots directory {}: {e}",
@@ -151,7 +180,11 @@ impl RobotFiles {
             .flatten()
             .filter_map(|e| {
                 let p = e.path();
-                (p.extension()? == "toml").then(|| p.file_stem()?.to_str().map(str::to_string))?
+                match p.extension()?.to_str()? {
+                    "toml" => p.file_stem()?.to_str().map(str::to_string),
+                    "urdf" => p.file_name()?.to_str().map(str::to_string),
+                    _ => None,
+                }
             })
             .collect();
         names.sort();
@@ -178,6 +211,7 @@ mod tests {
             robot: None,
             robots_dir: PathBuf::from("/nonexistent-robots"),
             scene: None,
+            options: Default::default(),
         };
         for bad in ["../secret", "/etc/passwd", "a/b", ".hidden", "", "x\\y"] {
             let e = files.by_name(bad).unwrap_err();

@@ -390,6 +390,7 @@ impl Session {
             robot: None,
             robots_dir: self.opts.robots_dir.clone(),
             scene: None,
+            options: Default::default(),
         }
         .available()
     }

@@ -25,7 +25,7 @@ pub use config::{abb_quadrant, kuka_turn, turn_of, Config, Elbow, Shoulder, Wris
 pub use geometry::ZeroGeometry;
 pub use numeric::{ik_numeric, NumericIk, NumericIkData, NumericIkOptions};
 
-use crate::math::Real;
+use crate::math::{Real, Vec3};
 
 /// One IK solution.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -84,6 +84,21 @@ impl Structure {
             return Structure::General;
         }
         let planar = n >= 2 && g.h.iter().all(|h| parallel(h, &g.h[0]));
+        // The law of cosines needs both links: a link of length 0 (the next axis, or for 2R
+        // the TCP, on the joint's own axis) leaves a triangle with a zero side (0/0).
+        let long = |a: &Vec3, i: usize| {
+            geometry::distance_to_axis(a, &g.p[i], &g.h[i]) > geometry::GEOMETRY_TOL
+        };
+        let planar = planar
+            && long(&g.p[1], 0)
+            && long(
+                if n == 2 {
+                    &g.m.translation.vector
+                } else {
+                    &g.p[2]
+                },
+                1,
+            );
         match n {
             2 if planar => return Structure::Planar2R,
             3 if planar => return Structure::Planar3R,

@@ -59,7 +59,7 @@ impl Cell {
             let path = self.files.given().map_err(|_| {
                 fail("no robot: call use_robot(\"name\") first, or run the program with --robot FILE")
             })?;
-            let model = lift(crate::model::load_robot(&path))?;
+            let model = lift(self.files.load(&path))?;
             self.start(model, &path)?;
         }
         self.controller.as_mut().ok_or_else(|| fail("no robot"))
@@ -425,7 +425,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     engine.register_fn("use_robot", move |name: &str| -> Fallible<Robot> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
         let path = g.files.by_name(name).map_err(fail)?;
-        let model = lift(crate::model::load_robot(&path))?;
+        let model = lift(g.files.load(&path))?;
         g.start(model.clone(), &path)?;
         Ok(Robot::new(model))
     });

@@ -66,8 +66,8 @@ impl Robot {
     }
 }
 
-fn load(path: &std::path::Path) -> Fallible<Robot> {
-    Ok(Robot::new(lift(crate::model::load_robot(path))?))
+fn load(files: &RobotFiles, path: &std::path::Path) -> Fallible<Robot> {
+    Ok(Robot::new(lift(files.load(path))?))
 }
 
 pub fn register(engine: &mut Engine, files: Rc<RobotFiles>) {
@@ -76,11 +76,11 @@ pub fn register(engine: &mut Engine, files: Rc<RobotFiles>) {
         engine,
         "load_robot",
         ["name: &str", "Robot"],
-        move |name: &str| -> Fallible<Robot> { load(&f.by_name(name).map_err(fail)?) }
+        move |name: &str| -> Fallible<Robot> { load(&f, &f.by_name(name).map_err(fail)?) }
     );
     let f = files;
     reg!(engine, "robot", ["Robot"], move || -> Fallible<Robot> {
-        load(&f.given().map_err(fail)?)
+        load(&f, &f.given().map_err(fail)?)
     });
     engine
         .register_get("name", |r: &mut Robot| r.model.name.clone())
