@@ -185,6 +185,8 @@ fn negative_urdf_axes_become_negative_rows() {
 }
 
 #[test]
+// The file's own rounded numbers (6.28318530718 is 2π to 11 digits), read as written.
+#[allow(clippy::approx_constant)]
 fn limits_speeds_and_the_chosen_defaults() {
     let ur5 = load(UR5, "tool0");
     assert_eq!(ur5.joints[0].limits.max, 6.28318530718);

@@ -136,7 +136,7 @@ pub fn joint_table(model: &RobotModel, mesh_dir: Option<&Path>) -> (String, Vec<
          # Units: lengths in millimetres, angles in degrees (speeds per second, accelerations per\n\
          # second squared).\n",
     );
-    if !model.visuals.is_empty() {
+    if from_urdf || !model.visuals.is_empty() {
         out.push_str(
             "# Not written: the visual geometry (drawing only; a joint table has none).\n",
         );
