@@ -224,6 +224,8 @@ impl Capture {
             self.write_contacts(None);
         }
         let r = match e {
+            // Path triggers are the cell's business: it records what they switch.
+            Event::Trigger { .. } => Ok(()),
             Event::Contact {
                 command,
                 contact,

@@ -21,6 +21,7 @@
 //! Nothing below `cli` prints or reads the terminal.
 
 pub mod capture;
+pub mod cell;
 pub mod controller;
 pub mod geometry;
 pub mod kinematics;

@@ -21,6 +21,7 @@
 //!   optionally into an in-memory recording a script can inspect.
 
 mod error;
+mod outbox;
 mod plan;
 mod points;
 
@@ -101,6 +102,39 @@ pub struct MoveOptions {
     /// Zone radius (m) around the target inside which the robot may round the corner.
     pub zone: Option<Real>,
     pub profile: Option<ProfileKind>,
+    /// The least duration (s) of the move: a faster profile is stretched in time to last
+    /// this long (URScript's `t`; synchronised moves of several robots use it to end together).
+    pub duration: Option<Real>,
+    /// Path triggers: each fires an [`Event::Trigger`] at the first cycle that reaches its
+    /// place on the path (KRL `TRIGGER WHEN`, RAPID `TriggIO`).
+    pub triggers: Vec<PathTrigger>,
+}
+
+/// Where on a move's path a trigger fires.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TriggerAt {
+    /// This far (m) along the TCP's path from the move's start.
+    DistanceFromStart(Real),
+    /// This far (m) along the TCP's path before the move's target.
+    DistanceFromEnd(Real),
+    /// This fraction [0, 1] of the TCP's path length (of the cycles, if the TCP stands still).
+    Fraction(Real),
+    /// This long (s) after the move's start.
+    TimeFromStart(Real),
+    /// This long (s) before the move's end.
+    TimeFromEnd(Real),
+}
+
+/// A path trigger: an id the caller chose (the controller only reports it) and its place.
+///
+/// It fires at the end of the first cycle whose TCP has reached the place (so at most one
+/// cycle late); a place beyond the path fires at its last cycle. Distances are measured
+/// along the planned path of this move (a blend into the next move counts as this move's
+/// remaining part, whose cycles it replaces one for one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathTrigger {
+    pub id: u32,
+    pub at: TriggerAt,
 }
 
 /// Where a move goes.
@@ -185,6 +219,8 @@ pub enum Event {
         contact: Contact,
         time: Real,
     },
+    /// A path trigger of a move ([`MoveOptions::triggers`]) fired at the end of this cycle.
+    Trigger { id: u32, time: Real },
 }
 
 /// Receives every cycle and event (the MCAP logger, tests).
@@ -206,6 +242,53 @@ pub struct MoveReport {
     pub cycles: usize,
     /// The zone radius actually used (m), after clipping to half the move's length.
     pub zone: Option<Real>,
+    /// What was executed, resolved: targets, speeds, frames (for export and logs).
+    pub spec: MoveSpec,
+}
+
+/// A move as executed, with every default resolved: what a robot program would have to say
+/// to repeat it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MoveSpec {
+    /// The joint target reached (rad / m).
+    pub goal: Vec<Real>,
+    /// The TCP target in the active base frame (for PTP: of `goal`).
+    pub target: Pose,
+    /// CIRC: the via point's TCP pose in the base frame.
+    pub via: Option<Pose>,
+    /// PTP: fractions (0, 1] of the joints' maxima; LIN/CIRC: m/s and m/s². Before override.
+    pub speed: Real,
+    pub acceleration: Real,
+    /// The speed override (%) in force.
+    pub override_percent: Real,
+    /// The zone asked for (m), before clipping (`None`: exact stop).
+    pub zone: Option<Real>,
+    pub profile: ProfileKind,
+    /// The least duration asked for (s), if any.
+    pub duration: Option<Real>,
+    /// The active tool (flange → TCP) and base (world → base).
+    pub tool: Pose,
+    pub base: Pose,
+    pub triggers: Vec<PathTrigger>,
+}
+
+impl Default for MoveSpec {
+    fn default() -> Self {
+        MoveSpec {
+            goal: Vec::new(),
+            target: Pose::identity(),
+            via: None,
+            speed: 0.0,
+            acceleration: 0.0,
+            override_percent: 100.0,
+            zone: None,
+            profile: ProfileKind::Trapezoid,
+            duration: None,
+            tool: Pose::identity(),
+            base: Pose::identity(),
+            triggers: Vec::new(),
+        }
+    }
 }
 
 /// The controller.
@@ -238,6 +321,9 @@ pub struct Controller {
     warnings: Vec<ControllerError>,
     /// Where the commands now being given come from ([`Controller::set_origin`]).
     origin: Option<Origin>,
+    /// Deferred delivery ([`Controller::set_deferred`]) and its outbox.
+    deferred: bool,
+    outbox: outbox::Outbox,
 }
 
 /// A recorded cycle (owned), for scripts and tests.
@@ -287,6 +373,8 @@ impl Controller {
             collision_step: DEFAULT_COLLISION_STEP,
             warnings: Vec::new(),
             origin: None,
+            deferred: false,
+            outbox: outbox::Outbox::default(),
             model,
         }
     }
@@ -662,6 +750,7 @@ impl Controller {
             .sum();
         let mut done = 0.0;
         let mut hit = None;
+        let mut contact_event = None;
         for k in 0..cycles {
             let prev = if k == 0 {
                 &self.q[..]
@@ -685,9 +774,7 @@ impl Controller {
                     contact: c.clone(),
                     time,
                 };
-                for o in &mut self.observers {
-                    o.event(&event);
-                }
+                contact_event = Some(event);
                 let fraction = if total > 0.0 {
                     (done + s * step) / total
                 } else {
@@ -697,6 +784,9 @@ impl Controller {
                 break;
             }
             done += step;
+        }
+        if let Some(e) = contact_event {
+            self.notify(&e);
         }
         let (k, s, c, joint_fraction) = hit?;
         // LIN and CIRC: the fraction of the TCP's path (m), not of the joint-space path.
@@ -848,6 +938,10 @@ impl Controller {
     // ---------------------------------------------------------------- internals
 
     fn notify(&mut self, e: &Event) {
+        if self.deferred {
+            self.queue_event(e);
+            return;
+        }
         for o in &mut self.observers {
             o.event(e);
         }
@@ -864,37 +958,21 @@ impl Controller {
             self.q[i] = qi;
         }
         self.time += dt;
+        if self.deferred {
+            self.queue_cycle();
+            return;
+        }
         if self.observers.is_empty() && self.recording.is_none() {
             return;
         }
-        let fk_ok = forward_kinematics(&self.model, &mut self.fk, &self.q).is_ok();
-        let world = if fk_ok {
-            self.world_tcp_of_fk()
-        } else {
-            Pose::identity()
-        };
-        let sample = Sample {
-            time: self.time,
-            q: &self.q,
-            qd: &self.qd,
-            qdd: &self.qdd,
-            world_from_tcp: world,
-            world_from_base: self.base,
-            world: self.world.as_ref(),
-            fk: fk_ok.then_some(&self.fk),
-        };
-        for o in &mut self.observers {
-            o.cycle(&sample);
-        }
-        if let Some(r) = &mut self.recording {
-            r.push(RecordedSample {
-                time: sample.time,
-                q: sample.q.to_vec(),
-                qd: sample.qd.to_vec(),
-                qdd: sample.qdd.to_vec(),
-                tcp: self.base.inverse() * world,
-            });
-        }
+        // Taken out for the call (observers borrow the controller), put back after.
+        let (q, qd, qdd) = (
+            std::mem::take(&mut self.q),
+            std::mem::take(&mut self.qd),
+            std::mem::take(&mut self.qdd),
+        );
+        self.observe(self.time, &q, &qd, &qdd);
+        (self.q, self.qd, self.qdd) = (q, qd, qdd);
     }
 
     /// Stops the robot dead (after a failed move): velocities and accelerations to zero.

@@ -9,8 +9,8 @@
 //! a linear interpolation between two in-limit values stays in limits.
 
 use super::{
-    Controller, ControllerError, Event, MoveOptions, MoveReport, Origin, PathPoint, RelFrame,
-    Target,
+    Controller, ControllerError, Event, MoveOptions, MoveReport, MoveSpec, Origin, PathPoint,
+    PathTrigger, RelFrame, Target, TriggerAt,
 };
 use crate::kinematics::ik::{
     ik_numeric, Config, Expand, IkSolution, NumericIkData, NumericIkOptions,
@@ -24,6 +24,7 @@ pub const SINGULARITY_WARNING: Real = 0.1;
 
 /// A move that ended early in its zone: the rest of it waits for the next move to be
 /// superposed on (or is run to its end by `flush`).
+#[derive(Clone)]
 pub(super) struct Pending {
     command: &'static str,
     /// Where the command was given (for its `MoveFinished`).
@@ -36,6 +37,8 @@ pub(super) struct Pending {
     corner_tcp: Vec3,
     zone: Real,
     report: MoveReport,
+    /// Path triggers still to fire: (index into `tail`, id).
+    triggers: Vec<(usize, u32)>,
 }
 
 /// A planned move: joint vectors per cycle, the valid prefix if a cycle failed.
@@ -51,6 +54,15 @@ struct Planned {
     /// TCP path length (m) for clipping the zone.
     length: Real,
     description: String,
+    /// Resolved programmed speed and acceleration (PTP: fractions; LIN/CIRC: m/s, m/s²).
+    speed: Real,
+    acceleration: Real,
+    profile: ProfileKind,
+    /// CIRC: the via point's TCP in the world.
+    via: Option<Pose>,
+    /// The least duration and the path triggers asked for.
+    duration: Option<Real>,
+    triggers: Vec<PathTrigger>,
 }
 
 /// Distance between joint vectors with revolute differences wrapped to (−π, π].
@@ -86,6 +98,31 @@ impl Controller {
                     zone: format!("{z} m"),
                     reason: "a zone radius must be a non-negative distance in metres".into(),
                 });
+            }
+        }
+        if let Some(t) = opts.duration {
+            if !(t.is_finite() && (0.0..=3600.0).contains(&t)) {
+                return Err(super::invalid(
+                    command,
+                    format!("duration must be between 0 and 3600 s, got {t} s"),
+                ));
+            }
+        }
+        for t in &opts.triggers {
+            let (what, v, ok) = match t.at {
+                TriggerAt::DistanceFromStart(d) | TriggerAt::DistanceFromEnd(d) => {
+                    ("distance (m)", d, d.is_finite() && d >= 0.0)
+                }
+                TriggerAt::Fraction(f) => ("path fraction", f, (0.0..=1.0).contains(&f)),
+                TriggerAt::TimeFromStart(s) | TriggerAt::TimeFromEnd(s) => {
+                    ("time (s)", s, s.is_finite() && s >= 0.0)
+                }
+            };
+            if !ok {
+                return Err(super::invalid(
+                    command,
+                    format!("a path trigger's {what} must be a non-negative number (a fraction in [0, 1]), got {v}"),
+                ));
             }
         }
         for (what, v) in [("speed", opts.speed), ("acceleration", opts.acceleration)] {
@@ -215,7 +252,8 @@ impl Controller {
         let start_world = self.world_tcp_of(&start)?;
         let path = CircPath::through(start_world, via_world.translation.vector, end_world)
             .map_err(|source| ControllerError::Motion { command, source })?;
-        let planned = self.plan_cartesian(command, &start, Path::Circ(path), wanted, opts)?;
+        let mut planned = self.plan_cartesian(command, &start, Path::Circ(path), wanted, opts)?;
+        planned.via = Some(via_world);
         self.execute(planned)
     }
 
@@ -363,7 +401,7 @@ impl Controller {
             .collect();
         let profile = synchronized(&d, &v, &a, self.kind(opts))
             .map_err(|source| ControllerError::Motion { command, source })?;
-        let (cycles, stretch) = self.cycles_for(profile.duration());
+        let (cycles, stretch) = self.cycles_for(profile.duration(), opts.duration);
         let mut samples = Vec::with_capacity(cycles * n);
         for c in 1..cycles {
             let (s, _, _) = profile.sample(c as Real * self.cycle_time * stretch);
@@ -385,15 +423,23 @@ impl Controller {
             goal_tcp: goal_world.translation.vector,
             length: (goal_world.translation.vector - start_world.translation.vector).norm(),
             description: format!("to joints {}", fmt_q(&self.model, goal)),
+            speed: fv,
+            acceleration: fa,
+            profile: self.kind(opts),
+            via: None,
+            duration: opts.duration,
+            triggers: opts.triggers.clone(),
         })
     }
 
-    /// Cycles for a profile of duration `t`, and the time stretch that ends it on a cycle.
-    fn cycles_for(&self, t: Real) -> (usize, Real) {
+    /// Cycles for a profile of duration `t` (stretched to at least `least` s), and the time
+    /// stretch that ends it on a cycle.
+    fn cycles_for(&self, t: Real, least: Option<Real>) -> (usize, Real) {
         if t <= 0.0 {
             return (0, 1.0);
         }
-        let cycles = (t / self.cycle_time - 1e-9).ceil().max(1.0) as usize;
+        let span = t.max(least.unwrap_or(0.0));
+        let cycles = (span / self.cycle_time - 1e-9).ceil().max(1.0) as usize;
         (cycles, t / (cycles as Real * self.cycle_time))
     }
 
@@ -444,7 +490,7 @@ impl Controller {
             Some(Profile::time_optimal(self.kind(opts), 1.0, vs, a_s).map_err(motion)?)
         };
         let duration = profile.map(|p| p.duration()).unwrap_or(0.0);
-        let (cycles, stretch) = self.cycles_for(duration);
+        let (cycles, stretch) = self.cycles_for(duration, opts.duration);
         let mut samples = Vec::with_capacity(cycles * n);
         let mut prev = start.to_vec();
         let mut prev2 = start.to_vec();
@@ -503,6 +549,12 @@ impl Controller {
             goal_tcp: path.at(1.0).translation.vector,
             length,
             description: path.describe(),
+            speed: opts.speed.unwrap_or(self.speeds.lin_velocity),
+            acceleration: opts.acceleration.unwrap_or(self.speeds.lin_acceleration),
+            profile: self.kind(opts),
+            via: None,
+            duration: opts.duration,
+            triggers: opts.triggers.clone(),
         })
     }
 
@@ -708,8 +760,15 @@ impl Controller {
             time,
             origin: origin.clone(),
         });
-        let mut samples = planned.samples;
+        let mut samples = std::mem::take(&mut planned.samples);
         let mut cycles_total = samples.len() / n;
+        let spec = self.spec_of(&planned);
+        // Path triggers: (index into the cycles emitted by this call, id).
+        let mut fire = if spec.triggers.is_empty() {
+            Vec::new()
+        } else {
+            self.trigger_cycles(&samples, &spec.triggers)
+        };
         // Superpose the new move on the pending tail when the blend stays valid.
         if let Some(p) = self.pending.take() {
             let blended = if planned.failure.is_none() {
@@ -718,8 +777,15 @@ impl Controller {
                 None
             };
             match blended {
-                Some((b, used)) => {
+                Some((b, used, skip)) => {
+                    let m = b.len() / n;
                     samples.splice(0..used * n, b);
+                    // This move's cycle i is blended cycle i + skip, or follows the blend.
+                    for f in &mut fire {
+                        f.0 = if f.0 < used { f.0 + skip } else { f.0 - used + m };
+                    }
+                    // The pending move's tail cycle j is blended cycle j.
+                    fire.extend(p.triggers.iter().copied());
                     // The previous move ends where this one takes over.
                     let time = self.time;
                     self.notify(&Event::MoveFinished {
@@ -761,8 +827,11 @@ impl Controller {
                 keep = k;
             }
         }
+        fire.sort_by_key(|f| f.0);
+        let mut fired = 0;
         for c in 0..keep {
             self.emit(&samples[c * n..(c + 1) * n]);
+            fired += self.fire_triggers(&fire[fired..], c);
         }
         let report = MoveReport {
             command: planned.command,
@@ -770,6 +839,7 @@ impl Controller {
             profile_duration: planned.profile_duration,
             cycles: keep,
             zone: zone_used,
+            spec,
         };
         if let Some(e) = planned.failure {
             self.halt();
@@ -790,8 +860,14 @@ impl Controller {
                 corner_tcp: planned.goal_tcp,
                 zone: zone_used.unwrap_or(0.0),
                 report: report.clone(),
+                triggers: fire[fired..].iter().map(|&(i, id)| (i - keep, id)).collect(),
             });
         } else {
+            // Triggers of a move without cycles fire at once.
+            for &(_, id) in &fire[fired..] {
+                let time = self.time;
+                self.notify(&Event::Trigger { id, time });
+            }
             // An exact stop ends at rest (the backward differences of the last cycle would
             // still show its average speed).
             self.halt();
@@ -855,17 +931,111 @@ impl Controller {
 
     /// The widest valid blend: superposing from the first tail cycle, else a little
     /// later (a later start keeps the path closer to the corner), else `None` (exact stop).
-    fn blend(&mut self, p: &Pending, next: &[Real]) -> Option<(Vec<Real>, usize)> {
+    /// Returns the blended cycles, how many cycles of `next` they consumed and from which
+    /// tail cycle on `next` is superposed.
+    fn blend(&mut self, p: &Pending, next: &[Real]) -> Option<(Vec<Real>, usize, usize)> {
         let m = p.tail.len() / self.n();
         const TRIES: usize = 8;
-        (0..TRIES).find_map(|t| self.blend_from(p, next, m * t / TRIES))
+        (0..TRIES).find_map(|t| {
+            let skip = m * t / TRIES;
+            self.blend_from(p, next, skip).map(|(b, used)| (b, used, skip))
+        })
+    }
+
+    /// Notifies the triggers of `due` (sorted by cycle) that fire after emitted cycle `c`;
+    /// returns how many.
+    fn fire_triggers(&mut self, due: &[(usize, u32)], c: usize) -> usize {
+        let mut k = 0;
+        while k < due.len() && due[k].0 <= c {
+            let time = self.time;
+            self.notify(&Event::Trigger {
+                id: due[k].1,
+                time,
+            });
+            k += 1;
+        }
+        k
+    }
+
+    /// The cycle (index into `samples`, which start at the next move's start joints) at
+    /// which each trigger fires: the first whose end reaches the trigger's place.
+    fn trigger_cycles(&mut self, samples: &[Real], triggers: &[PathTrigger]) -> Vec<(usize, u32)> {
+        let n = self.n();
+        let cycles = samples.len() / n;
+        if cycles == 0 {
+            return triggers.iter().map(|t| (0, t.id)).collect();
+        }
+        let start = self.start_joints();
+        let mut prev = self.world_tcp_of(&start).ok().map(|p| p.translation.vector);
+        let mut along = Vec::with_capacity(cycles);
+        let mut d = 0.0;
+        for q in samples.chunks_exact(n) {
+            let p = self.world_tcp_of(q).ok().map(|p| p.translation.vector);
+            if let (Some(a), Some(b)) = (prev, p) {
+                d += (b - a).norm();
+            }
+            prev = p.or(prev);
+            along.push(d);
+        }
+        let total = d;
+        let dt = self.cycle_time;
+        let last = cycles - 1;
+        let first = |pred: &dyn Fn(Real) -> bool| along.iter().position(|&v| pred(v));
+        triggers
+            .iter()
+            .map(|t| {
+                let k = match t.at {
+                    TriggerAt::DistanceFromStart(x) => first(&|v| v >= x - 1e-12),
+                    TriggerAt::DistanceFromEnd(x) => first(&|v| total - v <= x + 1e-12),
+                    TriggerAt::Fraction(f) if total > 1e-12 => {
+                        first(&|v| v >= f * total - 1e-12)
+                    }
+                    TriggerAt::Fraction(f) => {
+                        Some(((f * cycles as Real - 1e-9).ceil() as usize).saturating_sub(1))
+                    }
+                    TriggerAt::TimeFromStart(s) => {
+                        Some(((s / dt - 1e-9).ceil() as usize).saturating_sub(1))
+                    }
+                    TriggerAt::TimeFromEnd(s) => {
+                        Some((last as Real - s / dt - 1e-9).ceil().max(0.0) as usize)
+                    }
+                };
+                (k.unwrap_or(last).min(last), t.id)
+            })
+            .collect()
+    }
+
+    /// The resolved description of a planned move, before it runs.
+    fn spec_of(&mut self, planned: &Planned) -> MoveSpec {
+        let goal = planned.goal.clone();
+        let target = self.tcp_of(&goal).unwrap_or_else(|_| Pose::identity());
+        MoveSpec {
+            target,
+            via: planned.via.map(|v| self.base.inverse() * v),
+            speed: planned.speed,
+            acceleration: planned.acceleration,
+            override_percent: self.speeds.override_percent,
+            zone: planned.zone,
+            profile: planned.profile,
+            duration: planned.duration,
+            tool: self.tool,
+            base: self.base,
+            triggers: planned.triggers.clone(),
+            goal,
+        }
     }
 
     /// Runs a pending tail to its end (exact stop at the corner).
     pub(super) fn run_tail(&mut self, p: Pending) {
         let n = self.n();
+        let mut fired = 0;
         for c in 0..p.tail.len() / n {
             self.emit(&p.tail[c * n..(c + 1) * n]);
+            fired += self.fire_triggers(&p.triggers[fired..], c);
+        }
+        for &(_, id) in &p.triggers[fired..] {
+            let time = self.time;
+            self.notify(&Event::Trigger { id, time });
         }
         self.halt();
         let time = self.time;

@@ -115,7 +115,7 @@ pub struct RobotShape {
 
 /// Which parry shape a pair member is (internal, allocation free).
 #[derive(Clone, Copy)]
-enum Who {
+pub(super) enum Who {
     /// Index into the robot's parts.
     Part(usize),
     Object(usize),
@@ -763,6 +763,39 @@ impl Checker {
                 margin,
             )
         })
+    }
+
+    /// The placed parts' boxes (after [`Checker::place`]).
+    pub(super) fn placed_aabbs(&self) -> &[Aabb] {
+        &self.aabbs
+    }
+
+    /// Every placed shape of the robot, then the object `own` holds.
+    pub(super) fn placed_iter<'a>(
+        &'a self,
+        own: &'a World,
+    ) -> impl Iterator<Item = (Who, &'a PPose, &'a dyn Shape, &'a Aabb)> + 'a {
+        (0..self.parts.len())
+            .map(move |k| {
+                (
+                    Who::Part(k),
+                    &self.poses[k],
+                    self.parts[k].shape.as_ref(),
+                    &self.aabbs[k],
+                )
+            })
+            .chain(own.grasp.iter().map(|g| {
+                (
+                    Who::Grasped,
+                    &g.body.pose,
+                    g.body.shape.as_ref(),
+                    &g.body.aabb,
+                )
+            }))
+    }
+
+    pub(super) fn body_of(&self, own: &World, w: Who) -> Body {
+        self.body(own, w)
     }
 
     fn placed<'a>(&'a self, world: &'a World, w: Who) -> (&'a PPose, &'a dyn Shape, &'a Aabb) {

@@ -9,15 +9,19 @@
 //! | `mod.rs`    | [`Object`], the [`World`] (objects, broad phase, gripping), shapes → parry |
 //! | `scene.rs`  | the scene file (TOML) with explicit units and file:line:column errors      |
 //! | `check.rs`  | robot link and tool shapes and the queries: [`Checker`] (Model/Data style) |
+//! | `queries.rs`| robot against robot or extra objects, ray casts, objects in a box (cells)  |
 //!
 //! Naming follows parry's query module: data (shapes, objects) here, queries as methods of
 //! [`Checker`], whose buffers are allocated once per robot so a check allocates nothing.
 
 mod check;
+mod queries;
 mod scene;
 
 pub use check::{Body, Checker, Clearance, Contact, LinkGeometry, Owner, RobotShape};
+pub use queries::{half_height, point_in_box, RayHit};
 pub use scene::{load_scene, parse_scene};
+pub(crate) use scene::{build_scene, RawFrame, RawObject, RawUnits};
 
 use crate::geometry::Shape;
 use crate::math::{Pose, Real, Vec3};

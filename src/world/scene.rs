@@ -48,14 +48,14 @@ struct RawScene {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawUnits {
+pub(crate) struct RawUnits {
     length: Spanned<String>,
     angle: Spanned<String>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawFrame {
+pub(crate) struct RawFrame {
     name: Spanned<String>,
     parent: Option<Spanned<String>>,
     #[serde(default)]
@@ -66,7 +66,7 @@ struct RawFrame {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawObject {
+pub(crate) struct RawObject {
     name: Spanned<String>,
     frame: Option<Spanned<String>>,
     shape: Spanned<String>,
@@ -103,7 +103,37 @@ pub fn parse_scene(text: &str, origin: &str, dir: Option<&Path>) -> Result<World
     };
     let raw: RawScene = toml::from_str(text)
         .map_err(|e| err(e.span().unwrap_or(0..0), e.message().trim_end().to_string()))?;
-    let u = raw.units.get_ref();
+    build_scene(text, origin, dir, &raw.units, &raw.frame, &raw.object).map(|s| s.world)
+}
+
+/// A scene as built from its file: the world, the named frames and the units' factors.
+pub(crate) struct BuiltScene {
+    pub world: World,
+    pub frames: Vec<(String, Pose)>,
+    /// Metres per length unit, radians per angle unit.
+    pub length: Real,
+    pub angle: Real,
+}
+
+/// Builds the frames and objects of a scene (or of a cell file, which contains one).
+pub(crate) fn build_scene(
+    text: &str,
+    origin: &str,
+    dir: Option<&Path>,
+    units: &Spanned<RawUnits>,
+    frame: &[Spanned<RawFrame>],
+    object: &[Spanned<RawObject>],
+) -> Result<BuiltScene, WorldError> {
+    let err = |span: Range<usize>, message: String| {
+        let (line, column) = crate::model::line_column(text, span.start);
+        WorldError::At {
+            path: origin.to_string(),
+            line,
+            column,
+            message,
+        }
+    };
+    let u = units.get_ref();
     let length = match u.length.get_ref().as_str() {
         "mm" => 0.001,
         "m" => 1.0,
@@ -151,7 +181,7 @@ pub fn parse_scene(text: &str, origin: &str, dir: Option<&Path>) -> Result<World
                 )
             })
     };
-    for f in &raw.frame {
+    for f in frame {
         let f = f.get_ref();
         if frames.iter().any(|(n, _)| n == f.name.get_ref()) {
             return Err(err(
@@ -166,7 +196,7 @@ pub fn parse_scene(text: &str, origin: &str, dir: Option<&Path>) -> Result<World
         frames.push((f.name.get_ref().clone(), parent * pose(&f.tr, &f.r)));
     }
     let mut world = World::new();
-    for so in &raw.object {
+    for so in object {
         let o = so.get_ref();
         let (frame_name, world_from_frame) = match &o.frame {
             Some(f) => (f.get_ref().clone(), find(&frames, f)?),
@@ -256,7 +286,12 @@ pub fn parse_scene(text: &str, origin: &str, dir: Option<&Path>) -> Result<World
             .add(object)
             .map_err(|e| err(o.name.span(), e.to_string()))?;
     }
-    Ok(world)
+    Ok(BuiltScene {
+        world,
+        frames,
+        length,
+        angle,
+    })
 }
 
 #[cfg(test)]

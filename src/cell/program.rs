@@ -1,0 +1,85 @@
+//! The executed program: per robot, a plain list of what its task did, in order, with
+//! every value resolved (targets, speeds, zones, tool and base, signals, waits, sync points).
+//! This is what an export to a robot language writes out (URScript, KRL, RAPID).
+
+use crate::controller::MoveSpec;
+use crate::math::Real;
+
+/// One executed instruction.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// A motion: `move_ptp`, `move_lin`, `move_circ` (relative and joint moves are recorded
+    /// with their resolved absolute targets).
+    Move {
+        command: &'static str,
+        spec: MoveSpec,
+        /// Configuration label of the joint target (empty without a closed-form solver).
+        config: String,
+        /// Executed duration (s) as reported when the command returned.
+        duration: Real,
+        line: u32,
+    },
+    /// `wait(seconds)`: a dwell at rest.
+    Wait { seconds: Real, line: u32 },
+    /// `wait_in`: until `signal` has `value`, at most `timeout` s.
+    WaitSignal {
+        signal: String,
+        value: Real,
+        timeout: Option<Real>,
+        /// How long it waited (s) and whether it ended by the timeout.
+        waited: Real,
+        timed_out: bool,
+        line: u32,
+    },
+    /// `wait_until(condition)`: a condition the script evaluates (not exportable as such).
+    WaitCondition {
+        timeout: Option<Real>,
+        waited: Real,
+        timed_out: bool,
+        line: u32,
+    },
+    /// An output set by the program.
+    SetSignal {
+        signal: String,
+        value: Real,
+        line: u32,
+    },
+    /// An output pulsed for `seconds`.
+    Pulse {
+        signal: String,
+        seconds: Real,
+        line: u32,
+    },
+    /// A barrier with the tasks named (ABB `WaitSyncTask`).
+    Sync {
+        name: String,
+        tasks: Vec<String>,
+        line: u32,
+    },
+    /// Synchronised motion switched on or off (ABB `SyncMoveOn` / `SyncMoveOff`).
+    SyncMoves {
+        name: String,
+        tasks: Vec<String>,
+        on: bool,
+        line: u32,
+    },
+    /// A shared zone entered or left.
+    Zone { name: String, enter: bool, line: u32 },
+}
+
+impl Step {
+    /// The script line the step came from.
+    pub fn line(&self) -> u32 {
+        match self {
+            Step::Move { line, .. }
+            | Step::Wait { line, .. }
+            | Step::WaitSignal { line, .. }
+            | Step::WaitCondition { line, .. }
+            | Step::SetSignal { line, .. }
+            | Step::Pulse { line, .. }
+            | Step::Sync { line, .. }
+            | Step::SyncMoves { line, .. }
+            | Step::Zone { line, .. } => *line,
+        }
+    }
+}
