@@ -158,6 +158,8 @@ pub struct Robot {
     /// What its program executed.
     pub program: Vec<Step>,
     pub task: TaskState,
+    /// Braked by an interrupt since the flag was last cleared (its move is to be resumed).
+    pub braked: bool,
 }
 
 /// A path trigger's action: set (or pulse) an output.
@@ -302,6 +304,7 @@ impl Cell {
             controller,
             program: Vec::new(),
             task: TaskState::default(),
+            braked: false,
         });
         // Robots are visited in name order: the order of declaration never matters.
         self.robots.sort_by(|a, b| a.name.cmp(&b.name));
@@ -350,6 +353,12 @@ impl Cell {
             while c.deliver_cycle(&mut Vec::new()) {}
         }
         Ok(())
+    }
+
+    /// Removes robot `name` (its program record with it).
+    pub fn remove_robot(&mut self, name: &str) -> Result<Controller, CellError> {
+        let i = self.index(name)?;
+        Ok(self.robots.remove(i).controller)
     }
 
     pub fn robots(&self) -> &[Robot] {
@@ -722,6 +731,14 @@ impl Cell {
         Some(self.fired_interrupts.remove(k).1)
     }
 
+    /// The next interrupt that fired for `task`, not taken.
+    pub fn interrupt_pending(&self, task: &str) -> Option<usize> {
+        self.fired_interrupts
+            .iter()
+            .find(|(t, _)| t == task)
+            .map(|(_, id)| *id)
+    }
+
     pub fn has_interrupt(&self, task: &str) -> bool {
         self.fired_interrupts.iter().any(|(t, _)| t == task)
     }
@@ -742,7 +759,9 @@ impl Cell {
                     self.fired_interrupts.push((i.task.clone(), id));
                     if i.stop {
                         if let Some(r) = self.robots.iter_mut().find(|r| r.name == i.task) {
-                            r.controller.brake_queued();
+                            if r.controller.brake_queued() > 0 {
+                                r.braked = true;
+                            }
                         }
                     }
                 }

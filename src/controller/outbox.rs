@@ -381,3 +381,35 @@ impl Controller {
         Ok(self.world.as_mut().and_then(|w| w.detach(&tcp)))
     }
 }
+
+impl Controller {
+    /// Puts the robot at joints `q` at rest (a start configuration, before any motion):
+    /// checked against the joint count and limits; completes a pending blend first.
+    pub fn set_joints(&mut self, q: &[Real]) -> Result<(), super::ControllerError> {
+        self.flush()?;
+        let n = self.model.dof();
+        if q.len() != n {
+            return Err(super::invalid(
+                "set_joints",
+                format!("{} joint values for {n} joints", q.len()),
+            ));
+        }
+        if let Some(v) = self.model.limit_violations(q).next() {
+            return Err(super::ControllerError::JointLimit {
+                command: "set_joints",
+                joint: v.joint,
+                value: v.value,
+                min: v.min,
+                max: v.max,
+                revolute: v.revolute,
+                at: None,
+            });
+        }
+        self.q.copy_from_slice(q);
+        self.halt();
+        if self.deferred && !self.has_queued() {
+            self.outbox.shown_q.copy_from_slice(q);
+        }
+        Ok(())
+    }
+}

@@ -96,6 +96,20 @@ pub struct RunReport {
     pub cycle_time: Option<f64>,
     /// Simulated controller time at the end (s).
     pub time: Option<f64>,
+    /// Per task (robot) that ran a program: time busy and waiting.
+    pub tasks: Vec<TaskSummary>,
+    /// The cell's clock at the end (s): its cycle time with several tasks.
+    pub cell_time: Option<f64>,
+}
+
+/// How a task spent the cell's time.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TaskSummary {
+    pub name: String,
+    /// Seconds moving (or running at rest between waits).
+    pub busy: f64,
+    /// Seconds waiting, per reason (`signal x`, `barrier y`, `wait(time)`, ...).
+    pub waits: Vec<(String, f64)>,
 }
 
 /// Runs the script file at `path`. Modules it imports and points files it saves or loads
@@ -175,6 +189,7 @@ fn run(
             let mut scope = Scope::new();
             engine
                 .run_ast_with_scope(&mut scope, &ast)
+                .and_then(|_| bindings::run_pending_tasks(&cell, &engine, &ast))
                 .map_err(|e| error::from_eval(&e, origin, &engine, &limits))
         });
     match result {

@@ -198,7 +198,7 @@ impl Session {
             return false;
         }
         let mut g = self.cell.borrow_mut();
-        let Some(c) = g.controller.as_mut() else {
+        let Some(c) = g.controller_mut() else {
             return false;
         };
         let replaced = self.token.is_some();
@@ -236,7 +236,7 @@ impl Session {
     /// the input's motions), deleted and loaded points, teach options, the typed text.
     fn after_input(&mut self, src: &str, start: usize, replaced: bool, ok: bool) {
         let g = self.cell.borrow();
-        let Some(c) = g.controller.as_ref() else {
+        let Some(c) = g.controller_ref() else {
             return;
         };
         let mut j = self.journal.borrow_mut();
@@ -322,14 +322,14 @@ impl Session {
     /// The status line (joints, TCP, configuration, clearance), if there is a robot.
     pub fn status(&mut self) -> Option<String> {
         let mut g = self.cell.try_borrow_mut().ok()?;
-        let c = g.controller.as_mut()?;
+        let c = g.controller_mut()?;
         Some(teach::status_line(c))
     }
 
     /// The taught points as a table.
     pub fn points_table(&self) -> String {
         let g = self.cell.borrow();
-        match g.controller.as_ref() {
+        match g.controller_ref() {
             Some(c) => teach::points_table(c),
             None => "no robot yet: use_robot(\"name\") or :robot NAME".to_string(),
         }
@@ -338,7 +338,7 @@ impl Session {
     /// The robot's name, if there is a controller.
     pub fn robot_name(&self) -> Option<String> {
         let g = self.cell.borrow();
-        g.controller.as_ref().map(|c| c.model().name.clone())
+        g.controller_ref().map(|c| c.model().name.clone())
     }
 
     /// `help("name")`.
@@ -378,8 +378,7 @@ impl Session {
     /// The taught points' names.
     pub fn point_names(&self) -> Vec<String> {
         let g = self.cell.borrow();
-        g.controller
-            .as_ref()
+        g.controller_ref()
             .map(|c| c.points().iter().map(|p| p.name.clone()).collect())
             .unwrap_or_default()
     }
@@ -397,7 +396,7 @@ impl Session {
     /// Taught points not saved since the last save or load (or `:save` of the program).
     pub fn unsaved_points(&self) -> Vec<String> {
         let g = self.cell.borrow();
-        match g.controller.as_ref() {
+        match g.controller_ref() {
             Some(c) if !c.points().is_empty() && c.points_text() != self.saved_points => {
                 c.points().iter().map(|p| p.name.clone()).collect()
             }
@@ -410,7 +409,7 @@ impl Session {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("{}: cannot read points file: {e}", path.display()))?;
         let mut g = self.cell.borrow_mut();
-        let c = g.controller.as_mut().ok_or_else(|| {
+        let c = g.controller_mut().ok_or_else(|| {
             "no robot: load points after use_robot(\"name\") or with --robot".to_string()
         })?;
         let n = c
@@ -429,8 +428,7 @@ impl Session {
     pub fn save_points_file(&mut self, path: &Path) -> Result<usize, String> {
         let g = self.cell.borrow();
         let c = g
-            .controller
-            .as_ref()
+            .controller_ref()
             .ok_or_else(|| "no robot, no points".to_string())?;
         let text = c.points_text();
         std::fs::write(path, &text)
@@ -446,7 +444,7 @@ impl Session {
     pub fn program(&mut self, stem: &str) -> (String, Vec<(String, String)>) {
         let end = {
             let mut g = self.cell.borrow_mut();
-            g.controller.as_mut().map(|c| {
+            g.controller_mut().map(|c| {
                 let _ = c.flush();
                 FinalState {
                     points: c
@@ -495,7 +493,7 @@ impl Session {
         std::fs::write(path, text)
             .map_err(|e| format!("{}: cannot write program: {e}", path.display()))?;
         written.insert(0, path.to_path_buf());
-        if let Some(c) = self.cell.borrow().controller.as_ref() {
+        if let Some(c) = self.cell.borrow().controller_ref() {
             self.saved_points = c.points_text();
         }
         Ok(written)

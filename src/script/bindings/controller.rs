@@ -7,9 +7,14 @@
 //! `try { } catch (e) { }`) at the position of the command; the robot stays at its last
 //! valid state.
 
+use super::tasks::{self, Sched};
 use super::{fail, float_array, lift, num, num_vec, reg, type_label, Fallible, Robot};
 use crate::capture::{Capture, CaptureObserver, SharedCapture};
-use crate::controller::{Controller, MoveOptions, Origin, RelFrame, Speeds, Target, TaughtPoint};
+use crate::cell::{Step, Wait};
+use crate::controller::{
+    Controller, MoveOptions, MoveReport, Origin, PathTrigger, RelFrame, Speeds,
+    Target, TaughtPoint, TriggerAt,
+};
 use crate::kinematics::ik::Config;
 use crate::log::{LogError, RecordRate, Recorder, RecorderOptions};
 use crate::math::{Pose, Real};
@@ -20,10 +25,23 @@ use std::cell::RefCell;
 use std::path::PathBuf;
 use std::rc::Rc;
 
-/// The program's controller (created on first use) and where its files may live.
+/// The program's cell (its robots, signals and devices; the main program's robot created on
+/// first use), the tasks, and where the program's files may live.
 pub struct Cell {
-    pub controller: Option<Controller>,
-    files: Rc<RobotFiles>,
+    pub cell: crate::cell::Cell,
+    /// The robot the running code addresses: the running task's (`None` in the main program).
+    pub current: Option<String>,
+    /// The main program's robot.
+    pub main_robot: Option<String>,
+    /// The main robot was made by `use_robot` (a later `use_robot` replaces it).
+    main_from_use: bool,
+    /// The main program's robot while tasks run.
+    pub main_suspended: Option<String>,
+    pub sched: Sched,
+    /// Interrupt handlers by id: the closure, its signal, the line it was declared at.
+    pub handlers: Vec<(rhai::FnPtr, String, u32)>,
+    pub handler_running: bool,
+    pub(super) files: Rc<RobotFiles>,
     /// Directory of the running program: points and recording files live only here.
     program_dir: Option<PathBuf>,
     /// The recording in progress, if any (shared with the controller's observer).
@@ -43,7 +61,14 @@ pub type SharedCell = Rc<RefCell<Cell>>;
 impl Cell {
     pub fn new(files: Rc<RobotFiles>, program_dir: Option<PathBuf>) -> SharedCell {
         Rc::new(RefCell::new(Cell {
-            controller: None,
+            cell: crate::cell::Cell::new(),
+            current: None,
+            main_robot: None,
+            main_from_use: false,
+            main_suspended: None,
+            sched: Sched::default(),
+            handlers: Vec::new(),
+            handler_running: false,
             files,
             program_dir,
             log: Rc::new(RefCell::new(None)),
@@ -54,45 +79,117 @@ impl Cell {
         }))
     }
 
+    /// The controller of the robot the running code addresses (the main program's robot is
+    /// created on first use from `--robot`).
     pub(super) fn controller(&mut self) -> Fallible<&mut Controller> {
-        if self.controller.is_none() {
-            let path = self.files.given().map_err(|_| {
-                fail("no robot: call use_robot(\"name\") first, or run the program with --robot FILE")
-            })?;
-            let model = lift(crate::model::load_robot(&path))?;
-            self.start(model, &path)?;
-        }
-        self.controller.as_mut().ok_or_else(|| fail("no robot"))
+        let name = self.robot_name()?;
+        lift(self.cell.robot_mut(&name)).map(|r| &mut r.controller)
     }
 
-    /// A new controller for `model`, in the `--scene` cell if one was given.
+    /// The name of the robot the running code addresses.
+    pub(super) fn robot_name(&mut self) -> Fallible<String> {
+        if let Some(n) = &self.current {
+            return Ok(n.clone());
+        }
+        if self.main_robot.is_none() {
+            if let Some(first) = self.cell.robots().first() {
+                self.main_robot = Some(first.name.clone());
+            } else {
+                let path = self.files.given().map_err(|_| {
+                    fail("no robot: call use_robot(\"name\") first, or run the program with --robot FILE")
+                })?;
+                let model = lift(crate::model::load_robot(&path))?;
+                self.start(model, &path)?;
+            }
+        }
+        self.main_robot.clone().ok_or_else(|| fail("no robot"))
+    }
+
+    /// The main program's controller, if there is one (for the REPL and the runner).
+    pub fn controller_ref(&self) -> Option<&Controller> {
+        let name = self.current.as_ref().or(self.main_robot.as_ref())?;
+        self.cell.robot(name).ok().map(|r| &r.controller)
+    }
+
+    pub fn controller_mut(&mut self) -> Option<&mut Controller> {
+        let name = self.current.clone().or(self.main_robot.clone())?;
+        self.cell.robot_mut(&name).ok().map(|r| &mut r.controller)
+    }
+
+    /// The next interrupt fired for `task`: its id and whether it stops the robot.
+    pub(super) fn peek_interrupt(&self, task: &str) -> Option<(usize, bool)> {
+        self.cell
+            .interrupt_pending(task)
+            .map(|id| (id, self.cell.interrupt(id).is_some_and(|i| i.stop)))
+    }
+
+    /// Interrupt `id`'s handler, signal and declaration line.
+    pub(super) fn handler(&self, id: usize) -> Option<(rhai::FnPtr, String, u32)> {
+        self.handlers.get(id).cloned()
+    }
+
+    /// A new controller for `model` as the main program's robot (named after the model), in
+    /// the `--scene` cell if one was given; it replaces a robot made by `use_robot` before.
     fn start(
         &mut self,
         model: crate::model::RobotModel,
         robot_file: &std::path::Path,
     ) -> Fallible<()> {
-        let mut c = Controller::new(model);
-        if let Some(scene) = &self.files.scene {
-            let world = lift(crate::world::load_scene(scene))?;
-            lift(c.set_world(Some(world)))?;
+        if let Some(t) = &self.current {
+            return Err(fail(format!(
+                "use_robot inside task {t}: a task runs on the robot it is named after"
+            )));
         }
-        self.install(c, robot_file);
-        Ok(())
-    }
-
-    /// Makes `c` the program's controller; a recording in progress follows the new robot.
-    fn install(&mut self, c: Controller, robot_file: &std::path::Path) {
-        self.controller = Some(c);
+        let name = model.name.clone();
+        let mut c = Controller::new(model);
+        let fresh_world = self.cell.robots().is_empty();
+        if fresh_world {
+            if let Some(scene) = &self.files.scene {
+                let world = lift(crate::world::load_scene(scene))?;
+                lift(c.set_world(Some(world)))?;
+            }
+        }
+        match self.main_robot.clone() {
+            Some(old) if self.main_from_use => {
+                // The new robot works in the cell the old one worked in (what it held is
+                // left where it is).
+                if let Ok(r) = self.cell.robot_mut(&old) {
+                    let tcp = r.controller.shown_tcp();
+                    if let Some(w) = r.controller.world() {
+                        let mut w = w.clone();
+                        w.detach(&tcp);
+                        lift(c.set_world(Some(w)))?;
+                    }
+                }
+                lift(self.cell.remove_robot(&old))?;
+                lift(self.cell.add_robot(&name, c))?;
+                self.main_robot = Some(name.clone());
+            }
+            // A robot of the cell file keeps its name and place.
+            Some(old) => lift(self.cell.replace_robot(&old, c))?,
+            None => {
+                lift(self.cell.add_robot(&name, c))?;
+                self.main_robot = Some(name.clone());
+                self.main_from_use = true;
+            }
+        }
+        let main = self.main_robot.clone().unwrap_or(name);
+        let _ = self.cell.start_task(&main);
         self.observed = false;
         self.robot_file = robot_file.display().to_string();
         self.attach_log();
+        Ok(())
     }
 
-    /// Connects the recording in the slot (if any) to the controller (if any).
+    /// Connects the recording in the slot (if any) to the main controller (if any).
     pub fn attach_log(&mut self) {
-        let Some(c) = self.controller.as_mut() else {
+        let Some(main) = self.main_robot.clone() else {
             return;
         };
+        let Ok(r) = self.cell.robot_mut(&main) else {
+            return;
+        };
+        let c = &mut r.controller;
         {
             let Ok(mut slot) = self.log.try_borrow_mut() else {
                 return;
@@ -112,9 +209,13 @@ impl Cell {
     /// Draws the robot's collision geometry in the recording (on attaching, and after the
     /// tool changed).
     pub fn log_robot_geometry(&mut self) {
-        let (Some(c), Ok(mut slot)) = (self.controller.as_ref(), self.log.try_borrow_mut()) else {
+        let Some(main) = self.main_robot.clone() else {
             return;
         };
+        let (Ok(r), Ok(mut slot)) = (self.cell.robot(&main), self.log.try_borrow_mut()) else {
+            return;
+        };
+        let c = &r.controller;
         if let Some(capture) = slot.as_mut() {
             capture.robot_geometry(c.model(), c.checker().shapes(), c.time());
         }
@@ -386,37 +487,34 @@ fn report_map(r: &crate::controller::MoveReport) -> Map {
 /// `--robot` file); a busy or missing controller is a script error.
 macro_rules! with_controller {
     ($cell:expr, |$c:ident| $body:expr) => {{
-        let mut guard = $cell
-            .try_borrow_mut()
-            .map_err(|_| $crate::script::bindings::fail("controller busy"))?;
-        let $c = guard.controller()?;
-        $body
+        let __result = {
+            let mut guard = $cell
+                .try_borrow_mut()
+                .map_err(|_| $crate::script::bindings::fail("controller busy"))?;
+            let $c = guard.controller()?;
+            #[allow(clippy::redundant_closure_call)]
+            (|| $body)()
+        };
+        // Motion the command planned (a blend completed, a move) runs on the cell's clock.
+        $crate::script::bindings::tasks::settle(&$cell, None)?;
+        __result
     }};
 }
 pub(crate) use with_controller;
 
+/// The script line of a native call (0 if unknown).
+pub(super) fn line_of(ctx: &NativeCallContext) -> u32 {
+    ctx.call_position().line().unwrap_or(0) as u32
+}
+
 /// The script position of a native call, as the controller's plain [`Origin`].
-fn origin_of(ctx: &NativeCallContext) -> Origin {
+pub(super) fn origin_of(ctx: &NativeCallContext) -> Origin {
     let pos = ctx.call_position();
     Origin {
         file: ctx.call_source().unwrap_or_default().to_string(),
         line: pos.line().unwrap_or(0) as u32,
         column: pos.position().unwrap_or(0) as u32,
     }
-}
-
-/// [`with_controller!`] for a motion command: the controller gets the call's script
-/// position ([`Controller::set_origin`]) for the events of this command's motion, cleared
-/// again afterwards.
-macro_rules! with_controller_at {
-    ($cell:expr, $ctx:expr, |$c:ident| $body:expr) => {
-        with_controller!($cell, |ctl| {
-            ctl.set_origin(Some($crate::script::bindings::controller::origin_of(&$ctx)));
-            let r = (|$c: &mut $crate::controller::Controller| $body)(&mut *ctl);
-            ctl.set_origin(None);
-            r
-        })
-    };
 }
 
 /// Registers the controller functions, all sharing `cell`.
@@ -439,11 +537,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     // Recording.
     let c = cell.clone();
     engine.register_fn("start_log", move |file: &str| -> Fallible<()> {
+        flush_main(&c)?;
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
         let path = g.log_file(file)?;
-        if let Some(ctl) = g.controller.as_mut() {
-            lift(ctl.flush())?;
-        }
         let opts = RecorderOptions {
             rate: g.log_rate,
             ..Default::default()
@@ -453,73 +549,77 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
     let c = cell.clone();
     engine.register_fn("stop_log", move || -> Fallible<()> {
+        flush_main(&c)?;
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        if let Some(ctl) = g.controller.as_mut() {
-            lift(ctl.flush())?;
-        }
         lift(g.stop_log())
     });
 
-    // Moves: target, optional options map.
-    for (name, kind) in [("move_ptp", 0), ("move_lin", 1)] {
+    // Moves: target, optional options map. Each goes through `run_move`: options and path
+    // triggers, synchronised motion, the record of the executed program, the clock.
+    type MoveFn = Rc<dyn Fn(&mut Controller, &Dynamic, &Dynamic, &MoveOptions) -> Result<MoveReport, Box<rhai::EvalAltResult>>>;
+    let kinds: Vec<(&'static str, &'static [&'static str], MoveFn)> = vec![
+        (
+            "move_ptp",
+            &["target: joints|Pose|point|target()"],
+            Rc::new(|ctl, t, _, o| {
+                let t = target(ctl, t)?;
+                lift(ctl.move_ptp(&t, o))
+            }),
+        ),
+        (
+            "move_lin",
+            &["target: joints|Pose|point|target()"],
+            Rc::new(|ctl, t, _, o| {
+                let t = target(ctl, t)?;
+                lift(ctl.move_lin(&t, o))
+            }),
+        ),
+        (
+            "move_joints",
+            &["joints: array (rad, m)"],
+            Rc::new(|ctl, q, _, o| {
+                let q = q
+                    .read_lock::<Array>()
+                    .ok_or_else(|| fail("move_joints: expected an array of joint values"))?
+                    .clone();
+                lift(ctl.move_joints(&num_vec(&q, "joints")?, o))
+            }),
+        ),
+        (
+            "move_ptp_rel",
+            &["offsets: array (rad, m)"],
+            Rc::new(|ctl, q, _, o| {
+                let q = q
+                    .read_lock::<Array>()
+                    .ok_or_else(|| fail("move_ptp_rel: expected an array of joint offsets"))?
+                    .clone();
+                lift(ctl.move_ptp_rel(&num_vec(&q, "offsets")?, o))
+            }),
+        ),
+    ];
+    for (name, params, f) in kinds {
         let c = cell.clone();
-        reg!(
-            engine,
-            name,
-            ["target: joints|Pose|point|target()", "map"],
-            move |ctx: NativeCallContext, t: Dynamic| -> Fallible<Map> {
-                with_controller_at!(c, ctx, |ctl| {
-                    let t = target(ctl, &t)?;
-                    let r = if kind == 0 {
-                        ctl.move_ptp(&t, &MoveOptions::default())
-                    } else {
-                        ctl.move_lin(&t, &MoveOptions::default())
-                    };
-                    Ok(report_map(&lift(r)?))
-                })
-            },
-        );
+        let g = f.clone();
+        let mut p1: Vec<&str> = params.to_vec();
+        p1.push("map");
+        rhai::FuncRegistration::new(name)
+            .with_params_info(p1)
+            .register_into_engine(engine, move |ctx: NativeCallContext, t: Dynamic| -> Fallible<Map> {
+                run_move(&c, &ctx, None, &|ctl, o| g(ctl, &t, &Dynamic::UNIT, o))
+            });
         let c = cell.clone();
-        reg!(
-            engine,
-            name,
-            ["target: joints|Pose|point|target()", "opts: map", "map"],
-            move |ctx: NativeCallContext, t: Dynamic, o: Map| -> Fallible<Map> {
-                with_controller_at!(c, ctx, |ctl| {
-                    let t = target(ctl, &t)?;
-                    let o = options(&o)?;
-                    let r = if kind == 0 {
-                        ctl.move_ptp(&t, &o)
-                    } else {
-                        ctl.move_lin(&t, &o)
-                    };
-                    Ok(report_map(&lift(r)?))
-                })
-            },
-        );
+        let mut p2: Vec<&str> = params.to_vec();
+        p2.extend(["opts: map", "map"]);
+        rhai::FuncRegistration::new(name)
+            .with_params_info(p2)
+            .register_into_engine(engine, move |ctx: NativeCallContext, t: Dynamic, o: Map| -> Fallible<Map> {
+                run_move(&c, &ctx, Some(&o), &|ctl, o| f(ctl, &t, &Dynamic::UNIT, o))
+            });
     }
-    let c = cell.clone();
-    reg!(
-        engine,
-        "move_joints",
-        ["joints: array (rad, m)", "map"],
-        move |ctx: NativeCallContext, q: Array| -> Fallible<Map> {
-            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
-                ctl.move_joints(&num_vec(&q, "joints")?, &MoveOptions::default())
-            )?)))
-        },
-    );
-    let c = cell.clone();
-    reg!(
-        engine,
-        "move_joints",
-        ["joints: array (rad, m)", "opts: map", "map"],
-        move |ctx: NativeCallContext, q: Array, o: Map| -> Fallible<Map> {
-            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
-                ctl.move_joints(&num_vec(&q, "joints")?, &options(&o)?)
-            )?)))
-        },
-    );
+    let circ = |ctl: &mut Controller, via: &Dynamic, t: &Dynamic, o: &MoveOptions| {
+        let (via, t) = (target(ctl, via)?, target(ctl, t)?);
+        lift(ctl.move_circ(&via, &t, o))
+    };
     let c = cell.clone();
     reg!(
         engine,
@@ -530,14 +630,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             "map"
         ],
         move |ctx: NativeCallContext, via: Dynamic, t: Dynamic| -> Fallible<Map> {
-            with_controller_at!(c, ctx, |ctl| {
-                let (via, t) = (target(ctl, &via)?, target(ctl, &t)?);
-                Ok(report_map(&lift(ctl.move_circ(
-                    &via,
-                    &t,
-                    &MoveOptions::default(),
-                ))?))
-            })
+            run_move(&c, &ctx, None, &|ctl, o| circ(ctl, &via, &t, o))
         },
     );
     let c = cell.clone();
@@ -551,10 +644,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             "map"
         ],
         move |ctx: NativeCallContext, via: Dynamic, t: Dynamic, o: Map| -> Fallible<Map> {
-            with_controller_at!(c, ctx, |ctl| {
-                let (via, t) = (target(ctl, &via)?, target(ctl, &t)?);
-                Ok(report_map(&lift(ctl.move_circ(&via, &t, &options(&o)?))?))
-            })
+            run_move(&c, &ctx, Some(&o), &|ctl, o| circ(ctl, &via, &t, o))
         },
     );
     let rel = |s: &str| -> Fallible<RelFrame> {
@@ -573,11 +663,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         ["offset: Pose", "frame: \"base\"|\"tool\"", "map"],
         move |ctx: NativeCallContext, offset: Pose, frame: &str| -> Fallible<Map> {
             let f = rel(frame)?;
-            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
-                &offset,
-                f,
-                &MoveOptions::default()
-            ))?)))
+            run_move(&c, &ctx, None, &|ctl, o| lift(ctl.move_lin_rel(&offset, f, o)))
         },
     );
     let c = cell.clone();
@@ -592,22 +678,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         ],
         move |ctx: NativeCallContext, offset: Pose, frame: &str, o: Map| -> Fallible<Map> {
             let f = rel(frame)?;
-            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(ctl.move_lin_rel(
-                &offset,
-                f,
-                &options(&o)?
-            ))?)))
-        },
-    );
-    let c = cell.clone();
-    reg!(
-        engine,
-        "move_ptp_rel",
-        ["offsets: array (rad, m)", "map"],
-        move |ctx: NativeCallContext, dq: Array| -> Fallible<Map> {
-            with_controller_at!(c, ctx, |ctl| Ok(report_map(&lift(
-                ctl.move_ptp_rel(&num_vec(&dq, "offsets")?, &MoveOptions::default())
-            )?)))
+            run_move(&c, &ctx, Some(&o), &|ctl, o| lift(ctl.move_lin_rel(&offset, f, o)))
         },
     );
     engine.register_fn("target", |pose: Pose, config: &str| -> Fallible<Map> {
@@ -626,7 +697,23 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         ["seconds: number", "()"],
         move |ctx: NativeCallContext, s: Dynamic| -> Fallible<()> {
             let s = num(&s, "wait: seconds")?;
-            with_controller_at!(c, ctx, |ctl| lift(ctl.wait(s)))
+            {
+                let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+                let task = g.robot_name()?;
+                let ctl = g.controller()?;
+                ctl.set_origin(Some(origin_of(&ctx)));
+                let r = ctl.wait(s);
+                ctl.set_origin(None);
+                lift(r)?;
+                g.cell.record(
+                    &task,
+                    Step::Wait {
+                        seconds: s,
+                        line: line_of(&ctx),
+                    },
+                );
+            }
+            tasks::settle(&c, Some(&ctx))
         },
     );
     let c = cell.clone();
@@ -846,20 +933,249 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
 }
 
+/// Completes a pending blend of the current robot, if there is a robot at all, and runs it
+/// on the clock.
+fn flush_main(c: &SharedCell) -> Fallible<()> {
+    let has = c
+        .try_borrow()
+        .map_err(|_| fail("controller busy"))?
+        .controller_ref()
+        .is_some();
+    if has {
+        with_controller!(c, |ctl| lift(ctl.flush()))?;
+    }
+    Ok(())
+}
+
 /// Completes a pending blended move and reports the controller's cycle time.
 pub fn finish(cell: &SharedCell) -> crate::script::RunReport {
-    let Ok(mut g) = cell.try_borrow_mut() else {
+    if flush_main(cell).is_err() {
+        return Default::default();
+    }
+    let Ok(g) = cell.try_borrow() else {
         return Default::default();
     };
-    match g.controller.as_mut() {
-        Some(c) => {
-            let _ = c.flush();
-            crate::script::RunReport {
-                robot: Some(c.model().name.clone()),
-                cycle_time: Some(c.cycle_time()),
-                time: Some(c.time()),
+    let tasks = g
+        .cell
+        .summary()
+        .into_iter()
+        .map(|(name, busy, waits)| crate::script::TaskSummary { name, busy, waits })
+        .collect();
+    match g.controller_ref() {
+        Some(c) => crate::script::RunReport {
+            robot: Some(c.model().name.clone()),
+            cycle_time: Some(c.cycle_time()),
+            time: Some(c.time()),
+            tasks,
+            cell_time: Some(g.cell.time()),
+        },
+        None => Default::default(),
+    }
+}
+
+/// Parses a move's options map; path triggers (`triggers: [#{ ... }]`) are registered in the
+/// cell for `task` (their outputs checked now).
+fn move_options(g: &mut Cell, task: &str, m: &Map, line: u32) -> Fallible<MoveOptions> {
+    let mut plain = m.clone();
+    let triggers = plain.remove("triggers");
+    if let Some(d) = plain.remove("duration") {
+        let _ = d;
+        return Err(fail(
+            "duration: not a move option here; synchronised moves (sync_moves_on) set their common duration themselves",
+        ));
+    }
+    let mut o = options(&plain)?;
+    if let Some(t) = triggers {
+        let list = t
+            .read_lock::<Array>()
+            .ok_or_else(|| fail("triggers: expected an array of maps such as #{ distance: mm(10), from: \"start\", set: \"glue\", value: true }"))?
+            .clone();
+        for (i, t) in list.iter().enumerate() {
+            o.triggers.push(trigger(g, task, i, t, line)?);
+        }
+    }
+    Ok(o)
+}
+
+/// One path trigger map: where (`distance` with `from`, `fraction`, or `time` with `from`)
+/// and what (`set` an output to `value`, optionally for `pulse` seconds).
+fn trigger(g: &mut Cell, task: &str, i: usize, t: &Dynamic, line: u32) -> Fallible<PathTrigger> {
+    let what = format!("triggers[{i}]");
+    let m = t
+        .read_lock::<Map>()
+        .ok_or_else(|| fail(format!("{what}: expected a map, got {}", type_label(t))))?
+        .clone();
+    for k in m.keys() {
+        if !["distance", "fraction", "time", "from", "set", "value", "pulse"].contains(&k.as_str()) {
+            return Err(fail(format!(
+                "{what}: unknown key `{k}` (a trigger takes distance | fraction | time, from, set, value, pulse)"
+            )));
+        }
+    }
+    let from_end = match m.get("from").map(|v| v.clone().into_string()) {
+        None => false,
+        Some(Ok(s)) if s == "start" => false,
+        Some(Ok(s)) if s == "end" => true,
+        _ => return Err(fail(format!("{what}.from: expected \"start\" or \"end\""))),
+    };
+    let at = match (m.get("distance"), m.get("fraction"), m.get("time")) {
+        (Some(d), None, None) => {
+            let d = num(d, &format!("{what}.distance (m)"))?;
+            if from_end {
+                TriggerAt::DistanceFromEnd(d)
+            } else {
+                TriggerAt::DistanceFromStart(d)
             }
         }
-        None => Default::default(),
+        (None, Some(f), None) => TriggerAt::Fraction(num(f, &format!("{what}.fraction"))?),
+        (None, None, Some(s)) => {
+            let s = num(s, &format!("{what}.time (s)"))?;
+            if from_end {
+                TriggerAt::TimeFromEnd(s)
+            } else {
+                TriggerAt::TimeFromStart(s)
+            }
+        }
+        _ => {
+            return Err(fail(format!(
+                "{what}: give exactly one of distance (m), fraction or time (s)"
+            )))
+        }
+    };
+    let signal = m
+        .get("set")
+        .and_then(|s| s.clone().into_string().ok())
+        .ok_or_else(|| fail(format!("{what}: needs `set`: the output to switch")))?;
+    let value = match m.get("value") {
+        None => 1.0,
+        Some(v) if v.is_bool() => v.as_bool().map(|b| b as u8 as Real).unwrap_or(1.0),
+        Some(v) => num(v, &format!("{what}.value"))?,
+    };
+    let pulse = m
+        .get("pulse")
+        .map(|p| num(p, &format!("{what}.pulse (s)")))
+        .transpose()?;
+    let id = lift(g.cell.add_trigger(crate::cell::TriggerAction {
+        robot: task.to_string(),
+        signal,
+        value,
+        pulse,
+        line,
+    }))?;
+    Ok(PathTrigger { id, at })
+}
+
+/// Runs a motion command on the current robot: parses its options, takes part in
+/// synchronised motion, plans it, records it in the executed program and runs it on the
+/// cell's clock; a move braked by an interrupt resumes to its target after the handler.
+fn run_move(
+    c: &SharedCell,
+    ctx: &NativeCallContext,
+    opts: Option<&Map>,
+    mv: &dyn Fn(&mut Controller, &MoveOptions) -> Fallible<MoveReport>,
+) -> Fallible<Map> {
+    let line = line_of(ctx);
+    let (task, mut o, group) = {
+        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+        let task = g.robot_name()?;
+        let o = match opts {
+            Some(m) => move_options(&mut g, &task, m, line)?,
+            None => MoveOptions::default(),
+        };
+        let group = g.cell.robot(&task).ok().and_then(|r| r.task.sync_group.clone());
+        if g.handler_running && g.cell.robot(&task).is_ok_and(|r| r.controller.has_queued()) {
+            return Err(fail(
+                "an interrupt handler that moves the robot must stop it first: declare the interrupt with #{ stop: true }",
+            ));
+        }
+        (task, o, group)
+    };
+    if group.is_some() {
+        if o.zone.is_some() {
+            return Err(fail(
+                "a synchronised move stops exactly: leave out `zone` between sync_moves_on and sync_moves_off",
+            ));
+        }
+        // Start at rest, all together: the natural duration of each robot's move decides.
+        with_controller!(c, |ctl| lift(ctl.flush()))?;
+        let natural = {
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            let ctl = g.controller()?;
+            let r = ctl.dry_run(|ctl| mv(ctl, &o));
+            match r {
+                Some(Ok(r)) => r.duration,
+                Some(Err(e)) => return Err(e),
+                None => 0.0,
+            }
+        };
+        let announced = {
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            lift(g.cell.announce_move(&task, natural))?
+        };
+        if let Some((group, index)) = announced {
+            tasks::block(c, Some(ctx), Wait::SyncMove { group: group.clone(), index }, line, None)?;
+            let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
+            o.duration = g.cell.agreed_duration(&group, index);
+        }
+    }
+    let mut resume: Option<MoveReport> = None;
+    loop {
+        let report = {
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            let ctl = g.controller()?;
+            ctl.set_origin(Some(origin_of(ctx)));
+            let r = match &resume {
+                // Resume a braked move to its target (a CIRC as a LIN), without its triggers.
+                Some(prev) => {
+                    let t = Target::Joints(prev.spec.goal.clone());
+                    let o = MoveOptions {
+                        triggers: Vec::new(),
+                        ..o.clone()
+                    };
+                    if prev.command == "move_ptp" {
+                        lift(ctl.move_ptp(&t, &o))
+                    } else {
+                        lift(ctl.move_lin(&t, &o))
+                    }
+                }
+                None => mv(ctl, &o),
+            };
+            ctl.set_origin(None);
+            match r {
+                Ok(r) => {
+                    if resume.is_none() {
+                        let config = ctl.config_of(&r.spec.goal).label();
+                        let step = Step::Move {
+                            command: r.command,
+                            spec: r.spec.clone(),
+                            config,
+                            duration: r.duration,
+                            line,
+                        };
+                        g.cell.record(&task, step);
+                    }
+                    r
+                }
+                Err(e) => {
+                    drop(g);
+                    // The cycles before the failure still run on the clock.
+                    tasks::settle(c, Some(ctx))?;
+                    return Err(e);
+                }
+            }
+        };
+        tasks::block(c, Some(ctx), Wait::Motion, line, None)?;
+        let braked = {
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            let r = lift(g.cell.robot_mut(&task))?;
+            std::mem::take(&mut r.braked)
+        };
+        if braked {
+            // The handler ran once the robot stood still (inside the wait above).
+            tasks::block(c, Some(ctx), Wait::Motion, line, None)?;
+            resume = Some(report);
+            continue;
+        }
+        return Ok(report_map(&report));
     }
 }

@@ -10,8 +10,10 @@ mod controller;
 mod display;
 mod frames;
 mod ik;
+mod io;
 mod math;
 mod robot;
+pub(crate) mod tasks;
 pub(crate) mod teach;
 mod units;
 mod world;
@@ -59,6 +61,7 @@ pub fn register_all(
     let cell = controller::Cell::new(files, program_dir);
     controller::register(engine, cell.clone());
     world::register(engine, cell.clone());
+    io::register(engine, cell.clone());
     ik::register(engine);
     assert::register(engine);
     display::register(engine);
@@ -73,6 +76,19 @@ pub fn register_teach(
     journal: crate::script::journal::SharedJournal,
 ) {
     teach::register(engine, cell.clone(), journal);
+}
+
+/// Runs the tasks the program registered and did not run (at the end of its main part).
+pub fn run_pending_tasks(
+    cell: &SharedCell,
+    engine: &Engine,
+    ast: &rhai::AST,
+) -> Result<(), Box<EvalAltResult>> {
+    let pending = cell.try_borrow().map(|g| !g.sched.defs.is_empty()).unwrap_or(false);
+    if !pending {
+        return Ok(());
+    }
+    tasks::run_tasks(cell, &tasks::Caller::Engine(engine, ast))
 }
 
 /// Completes the program's last (blended) move and reports what the controller did.

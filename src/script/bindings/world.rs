@@ -5,6 +5,7 @@
 
 use super::controller::with_controller;
 use super::controller::SharedCell;
+use super::tasks;
 use super::{fail, float_array, lift, num, num_vec, Fallible};
 use crate::controller::CollisionMode;
 use crate::geometry::{PlacedShape, Shape};
@@ -136,6 +137,24 @@ fn shape_map(name: &str, frame_from_shape: &Pose, shape: &Shape, generated: bool
     m
 }
 
+/// Runs `f` on the cell with the current robot's name (created on first use), then runs
+/// motion it planned (a blend completed) on the clock.
+fn with_cell<T>(
+    c: &SharedCell,
+    f: impl FnOnce(&mut crate::cell::Cell, &str) -> Fallible<T>,
+) -> Fallible<T> {
+    let r = {
+        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+        let name = g.robot_name()?;
+        f(&mut g.cell, &name)
+    };
+    tasks::settle(c, None)?;
+    r
+}
+
+/// How far (m) from the TCP an object's surface may be for `attach` to take it.
+pub const ATTACH_REACH: Real = 0.1;
+
 pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn("set_tool", move |p: Pose, shapes: Array| -> Fallible<()> {
@@ -184,11 +203,18 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
     let c = cell.clone();
     engine.register_fn("load_scene", move |file: &str| -> Fallible<rhai::INT> {
-        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
+        let path = c
+            .try_borrow()
+            .map_err(|_| fail("controller busy"))?
+            .program_file(file)?;
         let world = lift(crate::world::load_scene(&path))?;
         let n = world.len();
-        lift(lift(g.controller()?.world_mut())?.extend(world))?;
+        with_cell(&c, |cell, _| {
+            for o in world.objects() {
+                lift(cell.add_object(o.clone()))?;
+            }
+            Ok(())
+        })?;
         Ok(n as rhai::INT)
     });
     let add = |cell: &SharedCell,
@@ -200,12 +226,14 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             name,
             move |obj: &str, pose: Pose, a: Dynamic| -> Fallible<()> {
                 let shape = make(&a, None)?;
-                with_controller!(c, |ctl| lift(lift(ctl.world_mut())?.add(Object {
-                    name: obj.to_string(),
-                    shape,
-                    frame: "world".into(),
-                    world_from_object: pose,
-                })))
+                with_cell(&c, |cell, _| {
+                    lift(cell.add_object(Object {
+                        name: obj.to_string(),
+                        shape,
+                        frame: "world".into(),
+                        world_from_object: pose,
+                    }))
+                })
             },
         );
         let c = cell.clone();
@@ -213,12 +241,14 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             name,
             move |obj: &str, pose: Pose, a: Dynamic, b: Dynamic| -> Fallible<()> {
                 let shape = make(&a, Some(&b))?;
-                with_controller!(c, |ctl| lift(lift(ctl.world_mut())?.add(Object {
-                    name: obj.to_string(),
-                    shape,
-                    frame: "world".into(),
-                    world_from_object: pose,
-                })))
+                with_cell(&c, |cell, _| {
+                    lift(cell.add_object(Object {
+                        name: obj.to_string(),
+                        shape,
+                        frame: "world".into(),
+                        world_from_object: pose,
+                    }))
+                })
             },
         );
     };
@@ -248,29 +278,24 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     engine.register_fn(
         "move_object",
         move |obj: &str, pose: Pose| -> Fallible<()> {
-            with_controller!(c, |ctl| lift(lift(ctl.world_mut())?.move_object(obj, pose)))
+            with_cell(&c, |cell, _| lift(cell.move_object(obj, pose)))
         },
     );
     let c = cell.clone();
     engine.register_fn("remove_object", move |obj: &str| -> Fallible<()> {
-        with_controller!(c, |ctl| {
-            lift(lift(ctl.world_mut())?.remove(obj))?;
-            Ok(())
-        })
+        with_cell(&c, |cell, _| lift(cell.remove_object(obj)))
     });
     let c = cell.clone();
     engine.register_fn("objects", move || -> Fallible<Array> {
-        with_controller!(c, |ctl| Ok(ctl
-            .world()
-            .map(|w| w.names().into_iter().map(Dynamic::from).collect())
-            .unwrap_or_default()))
+        with_cell(&c, |cell, _| {
+            let mut names = cell.world().map(|w| w.names()).unwrap_or_default();
+            names.extend(cell.carried().names());
+            Ok(names.into_iter().map(Dynamic::from).collect())
+        })
     });
     let c = cell.clone();
     engine.register_fn("object_pose", move |obj: &str| -> Fallible<Pose> {
-        with_controller!(c, |ctl| {
-            let w = ctl.world().ok_or_else(|| fail("the cell is empty"))?;
-            Ok(lift(w.object(obj))?.world_from_object)
-        })
+        with_cell(&c, |cell, _| lift(cell.object_pose(obj)))
     });
     let c = cell.clone();
     engine.register_fn("clearance", move || -> Fallible<Dynamic> {
@@ -326,13 +351,44 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
     let c = cell.clone();
     engine.register_fn("attach", move |obj: &str| -> Fallible<()> {
-        with_controller!(c, |ctl| lift(ctl.attach(obj)))
+        with_controller!(c, |ctl| lift(ctl.flush()))?;
+        with_cell(&c, |cell, robot| {
+            // The object must be within reach of the tool: its surface at most
+            // ATTACH_REACH from the TCP.
+            let r = lift(cell.robot_mut(robot))?;
+            let tcp = r.controller.shown_tcp();
+            let p = tcp.translation.vector;
+            let d = cell
+                .carried()
+                .distance_to_object(obj, &p)
+                .or_else(|| cell.world().and_then(|w| w.distance_to_object(obj, &p)));
+            match d {
+                Some(d) if d > ATTACH_REACH => {
+                    let at = lift(cell.object_pose(obj))?.translation.vector;
+                    Err(fail(format!(
+                        "attach({obj:?}): {obj} is {:.1} mm from the TCP (its centre at ({:.1}, {:.1}, {:.1}) mm, the TCP at ({:.1}, {:.1}, {:.1}) mm), farther than {:.0} mm: move the tool to it first",
+                        d * 1e3,
+                        at.x * 1e3,
+                        at.y * 1e3,
+                        at.z * 1e3,
+                        p.x * 1e3,
+                        p.y * 1e3,
+                        p.z * 1e3,
+                        ATTACH_REACH * 1e3
+                    )))
+                }
+                _ => lift(cell.grip(robot, obj)),
+            }
+        })
     });
     let c = cell;
     engine.register_fn("detach", move || -> Fallible<Dynamic> {
-        with_controller!(c, |ctl| Ok(match lift(ctl.detach())? {
-            Some(n) => Dynamic::from(n),
-            None => Dynamic::UNIT,
-        }))
+        with_controller!(c, |ctl| lift(ctl.flush()))?;
+        with_cell(&c, |cell, robot| {
+            Ok(match lift(cell.release(robot))? {
+                Some(n) => Dynamic::from(n),
+                None => Dynamic::UNIT,
+            })
+        })
     });
 }
