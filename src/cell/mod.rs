@@ -1256,7 +1256,7 @@ impl Cell {
     pub fn arrive(&mut self, task: &str, name: &str, tasks: &[String]) -> Result<u64, CellError> {
         if !tasks.iter().any(|t| t == task) {
             return Err(CellError::Invalid(format!(
-                "sync({name:?}): task {task:?} is not among the tasks named ({})",
+                "wait_sync({name:?}): task {task:?} is not among the tasks named ({})",
                 tasks.join(", ")
             )));
         }
@@ -1269,7 +1269,7 @@ impl Cell {
         let b = self.barriers.entry(name.to_string()).or_default();
         if !b.arrived.is_empty() && b.tasks != sorted {
             return Err(CellError::Invalid(format!(
-                "sync({name:?}): task {task:?} names the tasks {} but {} named {}",
+                "wait_sync({name:?}): task {task:?} names the tasks {} but {} named {}",
                 sorted.join(", "),
                 b.arrived[0],
                 b.tasks.join(", ")

@@ -209,7 +209,10 @@ fn build_robot(
     joints: Option<Vec<Real>>,
 ) -> Fallible<Controller> {
     let path = g.files.by_name(model).map_err(fail)?;
-    let m = lift(crate::model::load_robot(&path))?;
+    let mut m = lift(crate::model::load_robot(&path))?;
+    // The robot stands at `base` in the world; its Cartesian targets are given in that
+    // frame too (its user frame starts as its own base, as $BASE = $ROBROOT on a KUKA).
+    m.base = base * m.base;
     let mut c = Controller::new(m);
     lift(c.set_base(base))?;
     if let Some(t) = tool {
@@ -597,9 +600,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
     let c = cell.clone();
     engine.register_fn(
-        "sync",
+        "wait_sync",
         move |ctx: NativeCallContext, name: &str, list: Array| -> Fallible<()> {
-            let list = names(&list, "sync")?;
+            let list = names(&list, "wait_sync")?;
             let line = line_of(&ctx);
             end_blend(&c)?;
             let (task, gen) = {
