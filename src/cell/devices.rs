@@ -70,8 +70,14 @@ impl Gripper {
         }
     }
 
-    pub(super) fn busy(&self) -> bool {
-        matches!(self.state, GripState::Closing(_) | GripState::Opening(_))
+    /// Closing, opening, or about to start (its output changed since its last cycle).
+    pub(super) fn busy(&self, signals: &Signals) -> bool {
+        let cmd = signals.value(&self.close).is_ok_and(|v| v != 0.0);
+        match self.state {
+            GripState::Closing(_) | GripState::Opening(_) => true,
+            GripState::Open => cmd,
+            GripState::Closed => !cmd,
+        }
     }
 }
 

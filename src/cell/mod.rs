@@ -1215,13 +1215,25 @@ impl Cell {
                 }
             }
         }
-        if self.grippers.iter().any(|g| g.busy()) {
+        if self.grippers.iter().any(|g| g.busy(&self.signals)) {
             return false;
         }
         if self.conveyors.iter().any(|c| c.moving(&self.signals, &self.dynamic)) {
             return false;
         }
-        if self.sources.iter().any(|s| s.pending > 0) {
+        if self
+            .sources
+            .iter()
+            .any(|s| s.pending > 0 || self.signals.value(&s.request).is_ok_and(|v| v != s.last))
+        {
+            return false;
+        }
+        // An edge not yet seen by an interrupt.
+        if self
+            .interrupts
+            .iter()
+            .any(|i| i.enabled && self.signals.value(&i.signal).is_ok_and(|v| v != i.last))
+        {
             return false;
         }
         true
