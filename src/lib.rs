@@ -9,6 +9,7 @@
 //! | [`motion`]     | time profiles (trapezoid, S-curve, quintic) and LIN/CIRC paths       |
 //! | [`world`]      | the robot cell: scene files, link capsules, collision queries (parry3d) |
 //! | [`controller`] | the teach-in controller: moves, zones, taught points, cycle observers  |
+//! | [`cell`]       | several robots on one clock: signals, devices, triggers, barriers, zones |
 //! | [`log`]        | MCAP recording, info, CSV export, recovery (the only layer naming mcap) |
 //! | [`capture`]    | the controller observer that feeds the recorder (FK of every frame)  |
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
@@ -16,6 +17,7 @@
 //! | [`cli`]        | the `robosim` command line                                           |
 //!
 //! Dependencies point downwards: `math` ← `geometry` ← `model` ← `kinematics` ← `script` ← `cli`;
+//! `cell` owns controllers and sits between `controller` (which knows one robot) and `script`;
 //! `motion` uses `math` only (plain math on time and paths); `log` sees plain data (`math`
 //! types) only, and `capture` connects it to the `controller`.
 //! Nothing below `cli` prints or reads the terminal.

@@ -25,6 +25,8 @@ mod controller;
 mod motion;
 // The robot cell: distances against hand-computed geometry, checks along motions, gripping.
 mod world;
+// The living cell: several robots on one clock, signals, waits, triggers, determinism.
+mod cell;
 // MCAP recording: read-back, determinism, errors, Ctrl-C, hard kill and `log recover`.
 mod log;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.

@@ -367,7 +367,11 @@ impl Cell {
                     best = best.min(d);
                 }
             };
-            consider(self.dynamic.cast_ray(&origin, &dir, s.range).map(|h| h.distance));
+            consider(
+                self.dynamic
+                    .cast_ray(&origin, &dir, s.range)
+                    .map(|h| h.distance),
+            );
             if let Some(w) = self.world() {
                 consider(w.cast_ray(&origin, &dir, s.range).map(|h| h.distance));
             }
@@ -377,7 +381,11 @@ impl Cell {
                 }
                 let (checker, w) = r.controller.placed();
                 if let Some(w) = w {
-                    consider(checker.cast_ray(w, &origin, &dir, s.range).map(|h| h.distance));
+                    consider(
+                        checker
+                            .cast_ray(w, &origin, &dir, s.range)
+                            .map(|h| h.distance),
+                    );
                 }
             }
             let value = match s.threshold {

@@ -309,7 +309,10 @@ pub fn parse_cell(text: &str, origin: &str, dir: Option<&Path>) -> Result<CellFi
         if x.is_finite() && x > 0.0 {
             Ok(x * scale)
         } else {
-            Err(err(v.span(), format!("{what} must be a positive number, got {x}")))
+            Err(err(
+                v.span(),
+                format!("{what} must be a positive number, got {x}"),
+            ))
         }
     };
     let line_of = |span: Range<usize>| crate::model::line_column(text, span.start).0;
@@ -317,7 +320,10 @@ pub fn parse_cell(text: &str, origin: &str, dir: Option<&Path>) -> Result<CellFi
     let mut robots = Vec::new();
     for sr in &raw.robot {
         let r = sr.get_ref();
-        if robots.iter().any(|o: &RobotSpec| &o.name == r.name.get_ref()) {
+        if robots
+            .iter()
+            .any(|o: &RobotSpec| &o.name == r.name.get_ref())
+        {
             return Err(err(
                 r.name.span(),
                 format!("duplicate robot name {:?}", r.name.get_ref()),
@@ -579,7 +585,10 @@ pub fn parse_cell(text: &str, origin: &str, dir: Option<&Path>) -> Result<CellFi
             Some(s) => {
                 let v = s.get_ref();
                 if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-                    return Err(err(s.span(), "zone size: three positive edge lengths".into()));
+                    return Err(err(
+                        s.span(),
+                        "zone size: three positive edge lengths".into(),
+                    ));
                 }
                 Some((
                     frame(&z.frame)? * pose(&z.tr, &z.r),
@@ -632,6 +641,9 @@ barrier = { signal = "end", at = 1500, height = 20 }
         assert!((c.conveyors[0].barrier.as_ref().unwrap().at - 1.5).abs() < 1e-15);
         let bad = text.replace("kind = \"do\"", "kind = \"dx\"");
         let e = parse_cell(&bad, "c.toml", None).err().unwrap().to_string();
-        assert_eq!(e, "c.toml:8:8: unknown signal kind \"dx\": expected di, do, ai or ao");
+        assert_eq!(
+            e,
+            "c.toml:8:8: unknown signal kind \"dx\": expected di, do, ai or ao"
+        );
     }
 }

@@ -313,7 +313,11 @@ impl Cell {
 
     /// Puts `controller` in place of robot `name`'s (a new model for the same name, as
     /// `use_robot` does for the program's robot), keeping its program record.
-    pub fn replace_robot(&mut self, name: &str, mut controller: Controller) -> Result<(), CellError> {
+    pub fn replace_robot(
+        &mut self,
+        name: &str,
+        mut controller: Controller,
+    ) -> Result<(), CellError> {
         let i = self.index(name)?;
         self.prepare(name, &mut controller)?;
         self.robots[i].controller = controller;
@@ -583,7 +587,12 @@ impl Cell {
     }
 
     /// Declares a signal a device needs unless it exists; an existing one must be of `kind`.
-    fn ensure_signal(&mut self, name: &str, kind: SignalKind, owner: &str) -> Result<(), CellError> {
+    fn ensure_signal(
+        &mut self,
+        name: &str,
+        kind: SignalKind,
+        owner: &str,
+    ) -> Result<(), CellError> {
         match self.signals.get(name) {
             Ok(s) if s.kind == kind => Ok(()),
             Ok(s) => Err(CellError::Invalid(format!(
@@ -630,7 +639,13 @@ impl Cell {
 
     /// Task `task` pulses digital output `name` high for `seconds` (RAPID `PulseDO`): set now,
     /// reset by the cell after whole cycles, without holding the task.
-    pub fn pulse(&mut self, task: &str, name: &str, seconds: Real, line: u32) -> Result<(), CellError> {
+    pub fn pulse(
+        &mut self,
+        task: &str,
+        name: &str,
+        seconds: Real,
+        line: u32,
+    ) -> Result<(), CellError> {
         if !(seconds.is_finite() && seconds > 0.0) {
             return Err(CellError::Invalid(format!(
                 "pulse {name:?}: the length must be a positive number of seconds, got {seconds}"
@@ -708,7 +723,12 @@ impl Cell {
         Ok(self.interrupts.len() - 1)
     }
 
-    pub fn set_interrupt_enabled(&mut self, task: &str, id: usize, on: bool) -> Result<(), CellError> {
+    pub fn set_interrupt_enabled(
+        &mut self,
+        task: &str,
+        id: usize,
+        on: bool,
+    ) -> Result<(), CellError> {
         match self.interrupts.get_mut(id) {
             Some(i) if i.task == task => {
                 i.enabled = on;
@@ -774,7 +794,10 @@ impl Cell {
     pub fn add_gripper(&mut self, g: Gripper) -> Result<(), CellError> {
         self.index(&g.robot)?;
         if self.device_named(&g.name) {
-            return Err(CellError::Invalid(format!("a device named {:?} already exists", g.name)));
+            return Err(CellError::Invalid(format!(
+                "a device named {:?} already exists",
+                g.name
+            )));
         }
         self.ensure_signal(&g.close, SignalKind::DigitalOut, &g.robot)?;
         self.ensure_signal(&g.closed, SignalKind::DigitalIn, &g.name)?;
@@ -785,7 +808,10 @@ impl Cell {
 
     pub fn add_conveyor(&mut self, c: Conveyor) -> Result<(), CellError> {
         if self.device_named(&c.name) {
-            return Err(CellError::Invalid(format!("a device named {:?} already exists", c.name)));
+            return Err(CellError::Invalid(format!(
+                "a device named {:?} already exists",
+                c.name
+            )));
         }
         if let Some(run) = &c.run {
             self.ensure_signal(run, SignalKind::DigitalOut, "cell")?;
@@ -811,7 +837,10 @@ impl Cell {
 
     pub fn add_sensor(&mut self, s: Sensor) -> Result<(), CellError> {
         if self.device_named(&s.name) {
-            return Err(CellError::Invalid(format!("a device named {:?} already exists", s.name)));
+            return Err(CellError::Invalid(format!(
+                "a device named {:?} already exists",
+                s.name
+            )));
         }
         if let Mount::Robot(r) = &s.mount {
             self.index(r)?;
@@ -829,7 +858,10 @@ impl Cell {
 
     pub fn add_part_source(&mut self, p: PartSource) -> Result<(), CellError> {
         if self.device_named(&p.name) {
-            return Err(CellError::Invalid(format!("a device named {:?} already exists", p.name)));
+            return Err(CellError::Invalid(format!(
+                "a device named {:?} already exists",
+                p.name
+            )));
         }
         crate::world::World::new().add(Object {
             name: "check".into(),
@@ -881,7 +913,8 @@ impl Cell {
             r.controller.deliver_cycle(&mut fired);
             for &id in &fired {
                 if let Some(a) = self.triggers.get(id as usize) {
-                    self.signals.force(&a.signal, a.value, time, &a.robot, a.line)?;
+                    self.signals
+                        .force(&a.signal, a.value, time, &a.robot, a.line)?;
                     if let Some(p) = a.pulse {
                         let cycles = (p / self.dt - EPS).ceil().max(1.0);
                         self.timers.push(Timer {
@@ -909,7 +942,8 @@ impl Cell {
         while k < self.timers.len() {
             if self.timers[k].at <= time + EPS {
                 let t = self.timers.remove(k);
-                self.signals.force(&t.signal, t.value, time, &t.who, t.line)?;
+                self.signals
+                    .force(&t.signal, t.value, time, &t.who, t.line)?;
             } else {
                 k += 1;
             }
@@ -990,7 +1024,9 @@ impl Cell {
             let tcp = self.robots[i].controller.shown_tcp().translation.vector;
             let name = self.robots[i].name.clone();
             for z in self.zones.values() {
-                let Some((pose, size)) = &z.region else { continue };
+                let Some((pose, size)) = &z.region else {
+                    continue;
+                };
                 if z.holder.as_deref() != Some(name.as_str())
                     && crate::world::point_in_box(pose, size, &tcp)
                 {
@@ -1137,14 +1173,22 @@ impl Cell {
             Wait::Motion => "its motion".into(),
             Wait::Until(t) => format!("the time {t:.3} s"),
             Wait::Signal { name, value, .. } => {
-                let digital = self.signals.get(name).map(|s| s.kind.is_digital()).unwrap_or(true);
+                let digital = self
+                    .signals
+                    .get(name)
+                    .map(|s| s.kind.is_digital())
+                    .unwrap_or(true);
                 let v = if digital {
                     (*value != 0.0).to_string()
                 } else {
                     value.to_string()
                 };
                 let now = self.signals.value(name).unwrap_or(Real::NAN);
-                let now = if digital { (now != 0.0).to_string() } else { now.to_string() };
+                let now = if digital {
+                    (now != 0.0).to_string()
+                } else {
+                    now.to_string()
+                };
                 format!("signal {name} = {v} (it is {now})")
             }
             Wait::Condition { .. } => "a condition (wait_until)".into(),
@@ -1177,7 +1221,9 @@ impl Cell {
                     .map(|g| {
                         g.tasks
                             .iter()
-                            .filter(|t| *t != task && g.announced.get(*t).is_none_or(|a| a.0 < *index))
+                            .filter(|t| {
+                                *t != task && g.announced.get(*t).is_none_or(|a| a.0 < *index)
+                            })
                             .cloned()
                             .collect::<Vec<_>>()
                     })
@@ -1218,7 +1264,11 @@ impl Cell {
         if self.grippers.iter().any(|g| g.busy(&self.signals)) {
             return false;
         }
-        if self.conveyors.iter().any(|c| c.moving(&self.signals, &self.dynamic)) {
+        if self
+            .conveyors
+            .iter()
+            .any(|c| c.moving(&self.signals, &self.dynamic))
+        {
             return false;
         }
         if self
@@ -1254,7 +1304,12 @@ impl Cell {
             active
                 .iter()
                 .map(|r| {
-                    let (w, line) = r.task.wait.as_ref().map(|(w, l)| (w, *l)).unwrap_or((&Wait::Motion, 0));
+                    let (w, line) = r
+                        .task
+                        .wait
+                        .as_ref()
+                        .map(|(w, l)| (w, *l))
+                        .unwrap_or((&Wait::Motion, 0));
                     (r.name.clone(), self.describe(&r.name, w), line)
                 })
                 .collect(),
@@ -1300,9 +1355,15 @@ impl Cell {
     }
 
     /// Takes zone `name` for `task` if it is free (declaring the zone on first use).
-    pub fn declare_zone(&mut self, name: &str, region: Option<(Pose, crate::math::Vec3)>) -> Result<(), CellError> {
+    pub fn declare_zone(
+        &mut self,
+        name: &str,
+        region: Option<(Pose, crate::math::Vec3)>,
+    ) -> Result<(), CellError> {
         if self.zones.contains_key(name) {
-            return Err(CellError::Invalid(format!("zone {name:?} is already declared")));
+            return Err(CellError::Invalid(format!(
+                "zone {name:?} is already declared"
+            )));
         }
         self.zones.insert(
             name.to_string(),
@@ -1349,7 +1410,12 @@ impl Cell {
     }
 
     /// Task `task` joins the synchronised group `name` of `tasks` (after a barrier).
-    pub fn sync_moves_on(&mut self, task: &str, name: &str, tasks: &[String]) -> Result<(), CellError> {
+    pub fn sync_moves_on(
+        &mut self,
+        task: &str,
+        name: &str,
+        tasks: &[String],
+    ) -> Result<(), CellError> {
         let mut sorted = tasks.to_vec();
         sorted.sort();
         sorted.dedup();
@@ -1396,7 +1462,11 @@ impl Cell {
     /// Task `task` announces its next synchronised move with its natural duration; returns
     /// the group and the move's index to wait for ([`Wait::SyncMove`]), or `None` outside
     /// synchronised motion.
-    pub fn announce_move(&mut self, task: &str, duration: Real) -> Result<Option<(String, usize)>, CellError> {
+    pub fn announce_move(
+        &mut self,
+        task: &str,
+        duration: Real,
+    ) -> Result<Option<(String, usize)>, CellError> {
         let r = self.robot_mut(task)?;
         let Some(group) = r.task.sync_group.clone() else {
             return Ok(None);
@@ -1418,7 +1488,9 @@ impl Cell {
 
     /// The agreed duration of a synchronised move.
     pub fn agreed_duration(&self, group: &str, index: usize) -> Option<Real> {
-        self.groups.get(group).and_then(|g| g.agreed.get(&index).copied())
+        self.groups
+            .get(group)
+            .and_then(|g| g.agreed.get(&index).copied())
     }
 
     /// Per task: (name, busy s, waiting per reason), for `run`'s summary.
@@ -1430,7 +1502,11 @@ impl Cell {
                 (
                     r.name.clone(),
                     r.task.busy,
-                    r.task.waiting.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                    r.task
+                        .waiting
+                        .iter()
+                        .map(|(k, v)| (k.clone(), *v))
+                        .collect(),
                 )
             })
             .collect()

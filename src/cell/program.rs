@@ -64,7 +64,11 @@ pub enum Step {
         line: u32,
     },
     /// A shared zone entered or left.
-    Zone { name: String, enter: bool, line: u32 },
+    Zone {
+        name: String,
+        enter: bool,
+        line: u32,
+    },
 }
 
 impl Step {

@@ -252,9 +252,12 @@ mod tests {
     #[test]
     fn writes_are_checked() {
         let mut s = Signals::default();
-        s.declare(sig("in", SignalKind::DigitalIn, "gripper")).unwrap();
-        s.declare(sig("mine", SignalKind::DigitalOut, "left")).unwrap();
-        s.declare(sig("level", SignalKind::AnalogOut, "cell")).unwrap();
+        s.declare(sig("in", SignalKind::DigitalIn, "gripper"))
+            .unwrap();
+        s.declare(sig("mine", SignalKind::DigitalOut, "left"))
+            .unwrap();
+        s.declare(sig("level", SignalKind::AnalogOut, "cell"))
+            .unwrap();
         assert!(matches!(
             s.check_write("in", "left", true, 1.0),
             Err(CellError::WriteInput { .. })
@@ -264,6 +267,8 @@ mod tests {
         assert!(s.check_write("level", "left", true, 1.0).is_err());
         let e = s.check_write("nope", "left", true, 1.0).unwrap_err();
         assert!(e.to_string().contains("in, mine, level"), "{e}");
-        assert!(s.declare(sig("in", SignalKind::DigitalOut, "cell")).is_err());
+        assert!(s
+            .declare(sig("in", SignalKind::DigitalOut, "cell"))
+            .is_err());
     }
 }

@@ -19,7 +19,30 @@ pub fn run(script: &Path, opts: &ScriptOptions) -> anyhow::Result<ExitCode> {
     });
     match run_file(script, opts, sink) {
         Ok(report) => {
-            if let (Some(robot), Some(t)) = (&report.robot, report.cycle_time) {
+            if report.tasks.len() > 1 {
+                // Several robots: how each task spent the cell's time, then the cell's cycle.
+                for t in &report.tasks {
+                    let waiting: f64 = t.waits.iter().map(|w| w.1).sum();
+                    let each: Vec<String> = t
+                        .waits
+                        .iter()
+                        .map(|(what, s)| format!("{what} {s:.3} s"))
+                        .collect();
+                    println!(
+                        "task {}: busy {:.3} s, waiting {waiting:.3} s{}",
+                        t.name,
+                        t.busy,
+                        if each.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" ({})", each.join(", "))
+                        }
+                    );
+                }
+                if let Some(t) = report.cell_time {
+                    println!("cell cycle time: {t:.3} s ({} tasks)", report.tasks.len());
+                }
+            } else if let (Some(robot), Some(t)) = (&report.robot, report.cycle_time) {
                 println!("cycle time: {t:.3} s ({robot})");
             }
             Ok(ExitCode::SUCCESS)

@@ -220,7 +220,10 @@ pub enum Event {
         time: Real,
     },
     /// A path trigger of a move ([`MoveOptions::triggers`]) fired at the end of this cycle.
-    Trigger { id: u32, time: Real },
+    Trigger {
+        id: u32,
+        time: Real,
+    },
 }
 
 /// Receives every cycle and event (the MCAP logger, tests).

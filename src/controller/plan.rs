@@ -782,7 +782,11 @@ impl Controller {
                     samples.splice(0..used * n, b);
                     // This move's cycle i is blended cycle i + skip, or follows the blend.
                     for f in &mut fire {
-                        f.0 = if f.0 < used { f.0 + skip } else { f.0 - used + m };
+                        f.0 = if f.0 < used {
+                            f.0 + skip
+                        } else {
+                            f.0 - used + m
+                        };
                     }
                     // The pending move's tail cycle j is blended cycle j.
                     fire.extend(p.triggers.iter().copied());
@@ -860,7 +864,10 @@ impl Controller {
                 corner_tcp: planned.goal_tcp,
                 zone: zone_used.unwrap_or(0.0),
                 report: report.clone(),
-                triggers: fire[fired..].iter().map(|&(i, id)| (i - keep, id)).collect(),
+                triggers: fire[fired..]
+                    .iter()
+                    .map(|&(i, id)| (i - keep, id))
+                    .collect(),
             });
         } else {
             // Triggers of a move without cycles fire at once.
@@ -938,7 +945,8 @@ impl Controller {
         const TRIES: usize = 8;
         (0..TRIES).find_map(|t| {
             let skip = m * t / TRIES;
-            self.blend_from(p, next, skip).map(|(b, used)| (b, used, skip))
+            self.blend_from(p, next, skip)
+                .map(|(b, used)| (b, used, skip))
         })
     }
 
@@ -948,10 +956,7 @@ impl Controller {
         let mut k = 0;
         while k < due.len() && due[k].0 <= c {
             let time = self.time;
-            self.notify(&Event::Trigger {
-                id: due[k].1,
-                time,
-            });
+            self.notify(&Event::Trigger { id: due[k].1, time });
             k += 1;
         }
         k
@@ -987,9 +992,7 @@ impl Controller {
                 let k = match t.at {
                     TriggerAt::DistanceFromStart(x) => first(&|v| v >= x - 1e-12),
                     TriggerAt::DistanceFromEnd(x) => first(&|v| total - v <= x + 1e-12),
-                    TriggerAt::Fraction(f) if total > 1e-12 => {
-                        first(&|v| v >= f * total - 1e-12)
-                    }
+                    TriggerAt::Fraction(f) if total > 1e-12 => first(&|v| v >= f * total - 1e-12),
                     TriggerAt::Fraction(f) => {
                         Some(((f * cycles as Real - 1e-9).ceil() as usize).saturating_sub(1))
                     }

@@ -20,8 +20,8 @@ mod scene;
 
 pub use check::{Body, Checker, Clearance, Contact, LinkGeometry, Owner, RobotShape};
 pub use queries::{half_height, point_in_box, RayHit};
-pub use scene::{load_scene, parse_scene};
 pub(crate) use scene::{build_scene, RawFrame, RawObject, RawUnits};
+pub use scene::{load_scene, parse_scene};
 
 use crate::geometry::Shape;
 use crate::math::{Pose, Real, Vec3};

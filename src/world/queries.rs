@@ -204,7 +204,13 @@ pub fn half_height(shape: &GeoShape) -> Real {
     }
 }
 
-fn hit(p1: &parry3d_f64::math::Pose, g1: &dyn Shape, p2: &parry3d_f64::math::Pose, g2: &dyn Shape, margin: Real) -> bool {
+fn hit(
+    p1: &parry3d_f64::math::Pose,
+    g1: &dyn Shape,
+    p2: &parry3d_f64::math::Pose,
+    g2: &dyn Shape,
+    margin: Real,
+) -> bool {
     if margin <= 0.0 {
         query::intersection_test(p1, g1, p2, g2)
             .map(|r| r.intersecting)
@@ -224,7 +230,11 @@ fn contact_points(
     margin: Real,
 ) -> (Real, Vec3, Vec3) {
     match query::contact(p1, g1, p2, g2, margin.max(0.0) + 1e-9) {
-        Ok(Some(c)) => (c.dist, from_parry_point(c.point1), from_parry_point(c.point2)),
+        Ok(Some(c)) => (
+            c.dist,
+            from_parry_point(c.point1),
+            from_parry_point(c.point2),
+        ),
         _ => (0.0, Vec3::zeros(), Vec3::zeros()),
     }
 }
@@ -277,7 +287,10 @@ mod tests {
 
     #[test]
     fn points_in_a_turned_box() {
-        let b = crate::math::pose_from_parts(crate::math::rot_z(std::f64::consts::FRAC_PI_2), Vec3::new(1.0, 0.0, 0.0));
+        let b = crate::math::pose_from_parts(
+            crate::math::rot_z(std::f64::consts::FRAC_PI_2),
+            Vec3::new(1.0, 0.0, 0.0),
+        );
         // 1 m long along the box's x, which points along the world's y.
         let size = Vec3::new(1.0, 0.1, 0.1);
         assert!(point_in_box(&b, &size, &Vec3::new(1.0, 0.45, 0.0)));

@@ -12,8 +12,8 @@ use super::{fail, float_array, lift, num, num_vec, reg, type_label, Fallible, Ro
 use crate::capture::{Capture, CaptureObserver, SharedCapture};
 use crate::cell::{Step, Wait};
 use crate::controller::{
-    Controller, MoveOptions, MoveReport, Origin, PathTrigger, RelFrame, Speeds,
-    Target, TaughtPoint, TriggerAt,
+    Controller, MoveOptions, MoveReport, Origin, PathTrigger, RelFrame, Speeds, Target,
+    TaughtPoint, TriggerAt,
 };
 use crate::kinematics::ik::Config;
 use crate::log::{LogError, RecordRate, Recorder, RecorderOptions};
@@ -556,7 +556,14 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
 
     // Moves: target, optional options map. Each goes through `run_move`: options and path
     // triggers, synchronised motion, the record of the executed program, the clock.
-    type MoveFn = Rc<dyn Fn(&mut Controller, &Dynamic, &Dynamic, &MoveOptions) -> Result<MoveReport, Box<rhai::EvalAltResult>>>;
+    type MoveFn = Rc<
+        dyn Fn(
+            &mut Controller,
+            &Dynamic,
+            &Dynamic,
+            &MoveOptions,
+        ) -> Result<MoveReport, Box<rhai::EvalAltResult>>,
+    >;
     let kinds: Vec<(&'static str, &'static [&'static str], MoveFn)> = vec![
         (
             "move_ptp",
@@ -604,17 +611,23 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         p1.push("map");
         rhai::FuncRegistration::new(name)
             .with_params_info(p1)
-            .register_into_engine(engine, move |ctx: NativeCallContext, t: Dynamic| -> Fallible<Map> {
-                run_move(&c, &ctx, None, &|ctl, o| g(ctl, &t, &Dynamic::UNIT, o))
-            });
+            .register_into_engine(
+                engine,
+                move |ctx: NativeCallContext, t: Dynamic| -> Fallible<Map> {
+                    run_move(&c, &ctx, None, &|ctl, o| g(ctl, &t, &Dynamic::UNIT, o))
+                },
+            );
         let c = cell.clone();
         let mut p2: Vec<&str> = params.to_vec();
         p2.extend(["opts: map", "map"]);
         rhai::FuncRegistration::new(name)
             .with_params_info(p2)
-            .register_into_engine(engine, move |ctx: NativeCallContext, t: Dynamic, o: Map| -> Fallible<Map> {
-                run_move(&c, &ctx, Some(&o), &|ctl, o| f(ctl, &t, &Dynamic::UNIT, o))
-            });
+            .register_into_engine(
+                engine,
+                move |ctx: NativeCallContext, t: Dynamic, o: Map| -> Fallible<Map> {
+                    run_move(&c, &ctx, Some(&o), &|ctl, o| f(ctl, &t, &Dynamic::UNIT, o))
+                },
+            );
     }
     let circ = |ctl: &mut Controller, via: &Dynamic, t: &Dynamic, o: &MoveOptions| {
         let (via, t) = (target(ctl, via)?, target(ctl, t)?);
@@ -663,7 +676,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         ["offset: Pose", "frame: \"base\"|\"tool\"", "map"],
         move |ctx: NativeCallContext, offset: Pose, frame: &str| -> Fallible<Map> {
             let f = rel(frame)?;
-            run_move(&c, &ctx, None, &|ctl, o| lift(ctl.move_lin_rel(&offset, f, o)))
+            run_move(&c, &ctx, None, &|ctl, o| {
+                lift(ctl.move_lin_rel(&offset, f, o))
+            })
         },
     );
     let c = cell.clone();
@@ -678,7 +693,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         ],
         move |ctx: NativeCallContext, offset: Pose, frame: &str, o: Map| -> Fallible<Map> {
             let f = rel(frame)?;
-            run_move(&c, &ctx, Some(&o), &|ctl, o| lift(ctl.move_lin_rel(&offset, f, o)))
+            run_move(&c, &ctx, Some(&o), &|ctl, o| {
+                lift(ctl.move_lin_rel(&offset, f, o))
+            })
         },
     );
     engine.register_fn("target", |pose: Pose, config: &str| -> Fallible<Map> {
@@ -955,9 +972,12 @@ pub fn finish(cell: &SharedCell) -> crate::script::RunReport {
     let Ok(g) = cell.try_borrow() else {
         return Default::default();
     };
-    let tasks = g
-        .cell
-        .summary()
+    let summary = if g.sched.summary.is_empty() {
+        g.cell.summary()
+    } else {
+        g.sched.summary.clone()
+    };
+    let tasks = summary
         .into_iter()
         .map(|(name, busy, waits)| crate::script::TaskSummary { name, busy, waits })
         .collect();
@@ -1006,7 +1026,11 @@ fn trigger(g: &mut Cell, task: &str, i: usize, t: &Dynamic, line: u32) -> Fallib
         .ok_or_else(|| fail(format!("{what}: expected a map, got {}", type_label(t))))?
         .clone();
     for k in m.keys() {
-        if !["distance", "fraction", "time", "from", "set", "value", "pulse"].contains(&k.as_str()) {
+        if ![
+            "distance", "fraction", "time", "from", "set", "value", "pulse",
+        ]
+        .contains(&k.as_str())
+        {
             return Err(fail(format!(
                 "{what}: unknown key `{k}` (a trigger takes distance | fraction | time, from, set, value, pulse)"
             )));
@@ -1082,7 +1106,11 @@ fn run_move(
             Some(m) => move_options(&mut g, &task, m, line)?,
             None => MoveOptions::default(),
         };
-        let group = g.cell.robot(&task).ok().and_then(|r| r.task.sync_group.clone());
+        let group = g
+            .cell
+            .robot(&task)
+            .ok()
+            .and_then(|r| r.task.sync_group.clone());
         if g.handler_running && g.cell.robot(&task).is_ok_and(|r| r.controller.has_queued()) {
             return Err(fail(
                 "an interrupt handler that moves the robot must stop it first: declare the interrupt with #{ stop: true }",
@@ -1113,7 +1141,16 @@ fn run_move(
             lift(g.cell.announce_move(&task, natural))?
         };
         if let Some((group, index)) = announced {
-            tasks::block(c, Some(ctx), Wait::SyncMove { group: group.clone(), index }, line, None)?;
+            tasks::block(
+                c,
+                Some(ctx),
+                Wait::SyncMove {
+                    group: group.clone(),
+                    index,
+                },
+                line,
+                None,
+            )?;
             let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
             o.duration = g.cell.agreed_duration(&group, index);
         }

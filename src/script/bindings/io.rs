@@ -60,17 +60,13 @@ fn wait_opts(m: &Map, what: &str) -> Fallible<WaitOpts> {
                 }
                 o.timeout = Some(t);
             }
-            "on_timeout" => {
-                o.flag = match v.clone().into_string().as_deref() {
-                    Ok("flag") => true,
-                    Ok("error") => false,
-                    _ => {
-                        return Err(fail(format!(
-                            "{what}: on_timeout must be \"error\" (the default) or \"flag\" (return false)"
-                        )))
-                    }
-                }
-            }
+            "on_timeout" => o.flag = match v.clone().into_string().as_deref() {
+                Ok("flag") => true,
+                Ok("error") => false,
+                _ => return Err(fail(format!(
+                    "{what}: on_timeout must be \"error\" (the default) or \"flag\" (return false)"
+                ))),
+            },
             "continue" => {
                 o.keep_blend = v
                     .as_bool()
@@ -98,7 +94,13 @@ fn task_of(c: &SharedCell) -> Fallible<String> {
 }
 
 /// `wait_in(name, value, opts)`.
-fn wait_in(c: &SharedCell, ctx: &NativeCallContext, name: &str, value: &Dynamic, m: &Map) -> Fallible<bool> {
+fn wait_in(
+    c: &SharedCell,
+    ctx: &NativeCallContext,
+    name: &str,
+    value: &Dynamic,
+    m: &Map,
+) -> Fallible<bool> {
     let o = wait_opts(m, "wait_in")?;
     let line = line_of(ctx);
     let (want, digital) = signal_value(value, "wait_in: value")?;
@@ -170,9 +172,11 @@ fn wait_until(c: &SharedCell, ctx: &NativeCallContext, f: &FnPtr, m: &Map) -> Fa
     let line = line_of(ctx);
     let task = task_of(c)?;
     let now: Dynamic = f.call_within_context(ctx, ())?;
-    let now = now
-        .as_bool()
-        .map_err(|t| fail(format!("wait_until: the condition must return true or false, got {t}")))?;
+    let now = now.as_bool().map_err(|t| {
+        fail(format!(
+            "wait_until: the condition must return true or false, got {t}"
+        ))
+    })?;
     if !(o.keep_blend && now) {
         end_blend(c)?;
     }
@@ -336,9 +340,12 @@ fn step_map(s: &Step) -> Map {
 fn names(a: &Array, what: &str) -> Fallible<Vec<String>> {
     a.iter()
         .map(|v| {
-            v.clone()
-                .into_string()
-                .map_err(|_| fail(format!("{what}: expected task names (strings), got {}", type_label(v))))
+            v.clone().into_string().map_err(|_| {
+                fail(format!(
+                    "{what}: expected task names (strings), got {}",
+                    type_label(v)
+                ))
+            })
         })
         .collect()
 }
@@ -348,9 +355,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn(
         "declare_signal",
-        move |name: &str, kind: &str| -> Fallible<()> {
-            declare(&c, name, kind, &Map::new())
-        },
+        move |name: &str, kind: &str| -> Fallible<()> { declare(&c, name, kind, &Map::new()) },
     );
     let c = cell.clone();
     engine.register_fn(
@@ -364,7 +369,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             let (value, digital) = signal_value(&v, "set_out: value")?;
             let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
             let task = g.robot_name()?;
-            lift(g.cell.set_output(&task, name, value, digital, line_of(&ctx)))
+            lift(
+                g.cell
+                    .set_output(&task, name, value, digital, line_of(&ctx)),
+            )
         },
     );
     let c = cell.clone();
@@ -449,7 +457,12 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     // ------------------------------------------------------------ interrupts
     for with_opts in [false, true] {
         let c = cell.clone();
-        let f = move |ctx: NativeCallContext, name: &str, v: Dynamic, h: FnPtr, m: Map| -> Fallible<rhai::INT> {
+        let f = move |ctx: NativeCallContext,
+                      name: &str,
+                      v: Dynamic,
+                      h: FnPtr,
+                      m: Map|
+              -> Fallible<rhai::INT> {
             let mut stop = false;
             for (k, x) in &m {
                 match k.as_str() {
@@ -509,17 +522,15 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             for (k, v) in &m {
                 match k.as_str() {
                     "base" => {
-                        base = v
-                            .clone()
-                            .try_cast::<Pose>()
-                            .ok_or_else(|| fail("add_robot: base must be a Pose (world → robot base)"))?
+                        base = v.clone().try_cast::<Pose>().ok_or_else(|| {
+                            fail("add_robot: base must be a Pose (world → robot base)")
+                        })?
                     }
                     "tool" => {
-                        tool = Some(
-                            v.clone()
-                                .try_cast::<Pose>()
-                                .ok_or_else(|| fail("add_robot: tool must be a Pose (flange → TCP)"))?,
-                        )
+                        tool =
+                            Some(v.clone().try_cast::<Pose>().ok_or_else(|| {
+                                fail("add_robot: tool must be a Pose (flange → TCP)")
+                            })?)
                     }
                     "joints" => {
                         let a = v
@@ -541,15 +552,22 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn("add_robot", move |name: &str, model: &str| -> Fallible<()> {
-        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let ctl = build_robot(&mut g, model, Pose::identity(), None, None)?;
-        lift(g.cell.add_robot(name, ctl))
-    });
+    engine.register_fn(
+        "add_robot",
+        move |name: &str, model: &str| -> Fallible<()> {
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            let ctl = build_robot(&mut g, model, Pose::identity(), None, None)?;
+            lift(g.cell.add_robot(name, ctl))
+        },
+    );
     let c = cell.clone();
     engine.register_fn("robots", move || -> Fallible<Array> {
         let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
-        Ok(g.cell.robot_names().into_iter().map(Dynamic::from).collect())
+        Ok(g.cell
+            .robot_names()
+            .into_iter()
+            .map(Dynamic::from)
+            .collect())
     });
     let c = cell.clone();
     engine.register_fn("robot_name", move || -> Fallible<String> { task_of(&c) });
@@ -557,7 +575,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     engine.register_fn("joints_of", move |name: &str| -> Fallible<Array> {
         let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
         let r = lift(g.cell.robot(name))?;
-        Ok(super::float_array(r.controller.shown_joints().iter().copied()))
+        Ok(super::float_array(
+            r.controller.shown_joints().iter().copied(),
+        ))
     });
     let c = cell.clone();
     engine.register_fn("tcp_of", move |name: &str| -> Fallible<Pose> {
@@ -576,7 +596,9 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn(
         "load_cell",
-        move |ctx: NativeCallContext, file: &str| -> Fallible<rhai::INT> { load_cell(&c, &ctx, file) },
+        move |ctx: NativeCallContext, file: &str| -> Fallible<rhai::INT> {
+            load_cell(&c, &ctx, file)
+        },
     );
 
     // ------------------------------------------------------------ tasks
@@ -671,23 +693,30 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         },
     );
     let c = cell.clone();
-    engine.register_fn("sync_moves_off", move |ctx: NativeCallContext| -> Fallible<()> {
-        let line = line_of(&ctx);
-        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let task = g.robot_name()?;
-        let group = g.cell.robot(&task).ok().and_then(|r| r.task.sync_group.clone());
-        lift(g.cell.sync_moves_off(&task))?;
-        g.cell.record(
-            &task,
-            Step::SyncMoves {
-                name: group.unwrap_or_default(),
-                tasks: Vec::new(),
-                on: false,
-                line,
-            },
-        );
-        Ok(())
-    });
+    engine.register_fn(
+        "sync_moves_off",
+        move |ctx: NativeCallContext| -> Fallible<()> {
+            let line = line_of(&ctx);
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            let task = g.robot_name()?;
+            let group = g
+                .cell
+                .robot(&task)
+                .ok()
+                .and_then(|r| r.task.sync_group.clone());
+            lift(g.cell.sync_moves_off(&task))?;
+            g.cell.record(
+                &task,
+                Step::SyncMoves {
+                    name: group.unwrap_or_default(),
+                    tasks: Vec::new(),
+                    on: false,
+                    line,
+                },
+            );
+            Ok(())
+        },
+    );
     for with_opts in [false, true] {
         let c = cell.clone();
         let enter = move |ctx: NativeCallContext, name: &str, m: Map| -> Fallible<bool> {
@@ -779,10 +808,9 @@ fn declare(c: &SharedCell, name: &str, kind: &str, m: &Map) -> Fallible<()> {
     for (k, v) in m {
         match k.as_str() {
             "owner" => {
-                let o = v
-                    .clone()
-                    .into_string()
-                    .map_err(|_| fail("declare_signal: owner must be \"cell\" or a robot's name"))?;
+                let o = v.clone().into_string().map_err(|_| {
+                    fail("declare_signal: owner must be \"cell\" or a robot's name")
+                })?;
                 if o != "cell" {
                     lift(g.cell.index(&o))?;
                 }
@@ -794,7 +822,11 @@ fn declare(c: &SharedCell, name: &str, kind: &str, m: &Map) -> Fallible<()> {
                     return Err(fail(format!(
                         "declare_signal({name:?}): a {} starts with {}",
                         kind.name(),
-                        if kind.is_digital() { "true or false" } else { "a number" }
+                        if kind.is_digital() {
+                            "true or false"
+                        } else {
+                            "a number"
+                        }
                     )));
                 }
                 s.value = v;
@@ -822,8 +854,15 @@ fn load_cell(c: &SharedCell, ctx: &NativeCallContext, file: &str) -> Fallible<rh
     {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
         for r in &spec.robots {
-            let ctl = build_robot(&mut g, &r.model, r.base, r.tool, r.joints.clone())
-                .map_err(|e| fail(format!("{}:{}: robot {}: {e}", path.display(), r.line, r.name)))?;
+            let ctl =
+                build_robot(&mut g, &r.model, r.base, r.tool, r.joints.clone()).map_err(|e| {
+                    fail(format!(
+                        "{}:{}: robot {}: {e}",
+                        path.display(),
+                        r.line,
+                        r.name
+                    ))
+                })?;
             lift(g.cell.add_robot(&r.name, ctl))?;
             if let Some(p) = &r.program {
                 programs.push((r.name.clone(), p.clone()));
@@ -859,8 +898,12 @@ fn load_cell(c: &SharedCell, ctx: &NativeCallContext, file: &str) -> Fallible<rh
     }
     let n = spec.robots.len();
     for (robot, p) in programs {
-        let source = std::fs::read_to_string(&p)
-            .map_err(|e| fail(format!("{}: cannot read program of robot {robot}: {e}", p.display())))?;
+        let source = std::fs::read_to_string(&p).map_err(|e| {
+            fail(format!(
+                "{}: cannot read program of robot {robot}: {e}",
+                p.display()
+            ))
+        })?;
         let mut ast = ctx
             .engine()
             .compile(&source)

@@ -84,7 +84,10 @@ pub fn run_pending_tasks(
     engine: &Engine,
     ast: &rhai::AST,
 ) -> Result<(), Box<EvalAltResult>> {
-    let pending = cell.try_borrow().map(|g| !g.sched.defs.is_empty()).unwrap_or(false);
+    let pending = cell
+        .try_borrow()
+        .map(|g| !g.sched.defs.is_empty())
+        .unwrap_or(false);
     if !pending {
         return Ok(());
     }

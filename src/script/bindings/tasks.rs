@@ -61,6 +61,8 @@ pub struct Sched {
     /// Per task: the cell time its condition was last evaluated (wait_until).
     evaluated: Vec<(String, f64)>,
     pub running: bool,
+    /// How the tasks of the last `run_tasks` spent their time: (name, busy, waits).
+    pub summary: Vec<(String, f64, Vec<(String, f64)>)>,
 }
 
 /// Stack of each task's coroutine: as large as a main thread's, so a task may nest calls as
@@ -76,9 +78,7 @@ pub enum Ended {
 
 /// The task (robot) the running code belongs to.
 fn current_task(cell: &SharedCell) -> Fallible<String> {
-    let mut g = cell
-        .try_borrow_mut()
-        .map_err(|_| fail("controller busy"))?;
+    let mut g = cell.try_borrow_mut().map_err(|_| fail("controller busy"))?;
     g.robot_name()
 }
 
@@ -96,7 +96,9 @@ pub fn block(
     let in_task = cell.borrow().sched.running;
     {
         let mut g = cell.borrow_mut();
-        g.cell.begin_wait(&task, wait, line).map_err(|e| fail(e.to_string()))?;
+        g.cell
+            .begin_wait(&task, wait, line)
+            .map_err(|e| fail(e.to_string()))?;
     }
     let ended = loop {
         // An error the cell raised for this task ends the wait.
@@ -237,7 +239,9 @@ fn run_interrupts(cell: &SharedCell, ctx: &NativeCallContext, task: &str) -> Fal
         };
         let Some(id) = next else { return Ok(()) };
         let handler = cell.borrow().handler(id);
-        let Some((f, signal, line)) = handler else { continue };
+        let Some((f, signal, line)) = handler else {
+            continue;
+        };
         let saved = cell.borrow().handler_running;
         cell.borrow_mut().handler_running = true;
         let r: Result<Dynamic, _> = f.call_within_context(ctx, ());
@@ -256,9 +260,7 @@ fn run_interrupts(cell: &SharedCell, ctx: &NativeCallContext, task: &str) -> Fal
 
 /// Registers a task.
 pub fn register_task(cell: &SharedCell, def: TaskDef) -> Fallible<()> {
-    let mut g = cell
-        .try_borrow_mut()
-        .map_err(|_| fail("controller busy"))?;
+    let mut g = cell.try_borrow_mut().map_err(|_| fail("controller busy"))?;
     if g.sched.running {
         return Err(fail("task(): tasks cannot be declared while tasks run"));
     }
@@ -291,9 +293,9 @@ impl Caller<'_> {
             (Caller::Engine(engine, ast), TaskBody::Closure(f)) => {
                 f.call::<Dynamic>(engine, ast, ()).map(|_| ())
             }
-            (Caller::Context(ctx), TaskBody::Program(ast)) => {
-                ctx.engine().run_ast_with_scope(&mut rhai::Scope::new(), ast)
-            }
+            (Caller::Context(ctx), TaskBody::Program(ast)) => ctx
+                .engine()
+                .run_ast_with_scope(&mut rhai::Scope::new(), ast),
             (Caller::Engine(engine, _), TaskBody::Program(ast)) => {
                 engine.run_ast_with_scope(&mut rhai::Scope::new(), ast)
             }
@@ -305,9 +307,7 @@ impl Caller<'_> {
 /// stops every robot and is returned, naming the task.
 pub fn run_tasks(cell: &SharedCell, caller: &Caller) -> Fallible<()> {
     let defs = {
-        let mut g = cell
-            .try_borrow_mut()
-            .map_err(|_| fail("controller busy"))?;
+        let mut g = cell.try_borrow_mut().map_err(|_| fail("controller busy"))?;
         if g.sched.running {
             return Err(fail("run_tasks(): tasks are already running"));
         }
@@ -321,7 +321,9 @@ pub fn run_tasks(cell: &SharedCell, caller: &Caller) -> Fallible<()> {
             r.task = Default::default();
         }
         for d in &defs {
-            g.cell.start_task(&d.robot).map_err(|e| fail(e.to_string()))?;
+            g.cell
+                .start_task(&d.robot)
+                .map_err(|e| fail(e.to_string()))?;
         }
         g.sched.running = true;
         g.sched.errors.clear();
@@ -339,7 +341,8 @@ pub fn run_tasks(cell: &SharedCell, caller: &Caller) -> Fallible<()> {
         let body = d.body.clone();
         let line = d.line;
         cos.push(ScopedCoroutine::with_stack(
-            DefaultStack::new(TASK_STACK).map_err(|e| fail(format!("task {name}: no stack: {e}")))?,
+            DefaultStack::new(TASK_STACK)
+                .map_err(|e| fail(format!("task {name}: no stack: {e}")))?,
             move |y: &Yielder<(), ()>, ()| -> Fallible<()> {
                 shared
                     .borrow_mut()
@@ -362,6 +365,7 @@ pub fn run_tasks(cell: &SharedCell, caller: &Caller) -> Fallible<()> {
     g.sched.yielders.clear();
     g.current = None;
     let main = g.main_suspended.take();
+    g.sched.summary = g.cell.summary();
     for r in g.cell.robots_mut() {
         r.task.active = false;
         r.task.wait = None;
@@ -411,7 +415,12 @@ fn ready(cell: &SharedCell, task: &str, started: bool) -> bool {
         Some((Wait::Condition { .. }, _))
     );
     if condition {
-        let last = g.sched.evaluated.iter().find(|(t, _)| t == task).map(|e| e.1);
+        let last = g
+            .sched
+            .evaluated
+            .iter()
+            .find(|(t, _)| t == task)
+            .map(|e| e.1);
         if last.is_none_or(|l| l < now - 1e-12) {
             return true;
         }
