@@ -52,20 +52,20 @@ pub enum CellError {
     #[error("robot {robot}: {source}")]
     Controller {
         robot: String,
-        source: ControllerError,
+        source: Box<ControllerError>,
     },
     #[error("at t = {time:.3} s: collision between robot {robot_a}'s {} and robot {robot_b}'s {} (distance {:.1} mm)", .contact.a, .contact.b, .contact.distance * 1e3)]
     RobotCollision {
         time: Real,
         robot_a: String,
         robot_b: String,
-        contact: Contact,
+        contact: Box<Contact>,
     },
     #[error("at t = {time:.3} s: collision between robot {robot}'s {} and {} (distance {:.1} mm)", .contact.a, .contact.b, .contact.distance * 1e3)]
     PartCollision {
         time: Real,
         robot: String,
-        contact: Contact,
+        contact: Box<Contact>,
     },
     #[error("at t = {time:.3} s: {device} (robot {robot}): {message}")]
     Device {
@@ -329,7 +329,7 @@ impl Cell {
     fn prepare(&mut self, name: &str, c: &mut Controller) -> Result<(), CellError> {
         let lift = |source| CellError::Controller {
             robot: name.to_string(),
-            source,
+            source: Box::new(source),
         };
         c.set_interpolation_cycle(self.dt).map_err(lift)?;
         if c.world().is_none() {
@@ -403,7 +403,7 @@ impl Cell {
                 .set_interpolation_cycle(dt)
                 .map_err(|source| CellError::Controller {
                     robot: r.name.clone(),
-                    source,
+                    source: Box::new(source),
                 })?;
         }
         self.dt = dt;
@@ -437,7 +437,7 @@ impl Cell {
                 .world_mut()
                 .map_err(|source| CellError::Controller {
                     robot: r.name.clone(),
-                    source,
+                    source: Box::new(source),
                 })?;
             match op(w) {
                 Ok(()) => {}
@@ -468,9 +468,8 @@ impl Cell {
             return Err(WorldError::Duplicate(name).into());
         }
         let p = o.world_from_object.translation.vector;
-        if self.conveyors.iter().any(|c| c.carries(&p)) {
-            self.dynamic.add(o)?;
-        } else if self.robots.is_empty() {
+        // Without robots there is no static world yet: the part waits among the carried ones.
+        if self.robots.is_empty() || self.conveyors.iter().any(|c| c.carries(&p)) {
             self.dynamic.add(o)?;
         } else {
             self.world_op(|w| w.add(o.clone()))?;
@@ -484,7 +483,7 @@ impl Cell {
         let i = self.index(robot)?;
         let lift = |source| CellError::Controller {
             robot: robot.to_string(),
-            source,
+            source: Box::new(source),
         };
         if let Ok(o) = self.dynamic.object(name).cloned() {
             self.dynamic.remove(name)?;
@@ -508,7 +507,7 @@ impl Cell {
         let i = self.index(robot)?;
         let lift = |source| CellError::Controller {
             robot: robot.to_string(),
-            source,
+            source: Box::new(source),
         };
         let Some(name) = self.robots[i].controller.detach_shown().map_err(lift)? else {
             return Ok(None);
@@ -956,7 +955,7 @@ impl Cell {
                     .place_shown()
                     .map_err(|source| CellError::Controller {
                         robot: r.name.clone(),
-                        source,
+                        source: Box::new(source),
                     })?;
             }
         }
@@ -984,7 +983,7 @@ impl Cell {
                 found = Some(CellError::PartCollision {
                     time,
                     robot: self.robots[a].name.clone(),
-                    contact: c,
+                    contact: Box::new(c),
                 });
                 break;
             }
@@ -996,7 +995,7 @@ impl Cell {
                         time,
                         robot_a: self.robots[a].name.clone(),
                         robot_b: self.robots[b].name.clone(),
-                        contact: c,
+                        contact: Box::new(c),
                     });
                     break 'outer;
                 }
@@ -1494,7 +1493,7 @@ impl Cell {
     }
 
     /// Per task: (name, busy s, waiting per reason), for `run`'s summary.
-    pub fn summary(&self) -> Vec<(String, Real, Vec<(String, Real)>)> {
+    pub fn summary(&self) -> Vec<TaskTimes> {
         self.robots
             .iter()
             .filter(|r| r.task.active)
@@ -1512,6 +1511,9 @@ impl Cell {
             .collect()
     }
 }
+
+/// A task's time: its name, seconds busy, seconds waiting per reason.
+pub type TaskTimes = (String, Real, Vec<(String, Real)>);
 
 /// The kind of a wait as a summary key.
 fn describe_kind(w: &Wait) -> String {

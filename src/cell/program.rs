@@ -12,7 +12,7 @@ pub enum Step {
     /// with their resolved absolute targets).
     Move {
         command: &'static str,
-        spec: MoveSpec,
+        spec: Box<MoveSpec>,
         /// Configuration label of the joint target (empty without a closed-form solver).
         config: String,
         /// Executed duration (s) as reported when the command returned.

@@ -1184,7 +1184,7 @@ fn run_move(
                         let config = ctl.config_of(&r.spec.goal).label();
                         let step = Step::Move {
                             command: r.command,
-                            spec: r.spec.clone(),
+                            spec: Box::new(r.spec.clone()),
                             config,
                             duration: r.duration,
                             line,

@@ -60,13 +60,17 @@ fn wait_opts(m: &Map, what: &str) -> Fallible<WaitOpts> {
                 }
                 o.timeout = Some(t);
             }
-            "on_timeout" => o.flag = match v.clone().into_string().as_deref() {
-                Ok("flag") => true,
-                Ok("error") => false,
-                _ => return Err(fail(format!(
+            "on_timeout" => {
+                o.flag = match v.clone().into_string().as_deref() {
+                    Ok("flag") => true,
+                    Ok("error") => false,
+                    _ => {
+                        return Err(fail(format!(
                     "{what}: on_timeout must be \"error\" (the default) or \"flag\" (return false)"
-                ))),
-            },
+                )))
+                    }
+                }
+            }
             "continue" => {
                 o.keep_blend = v
                     .as_bool()

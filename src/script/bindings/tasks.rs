@@ -62,7 +62,7 @@ pub struct Sched {
     evaluated: Vec<(String, f64)>,
     pub running: bool,
     /// How the tasks of the last `run_tasks` spent their time: (name, busy, waits).
-    pub summary: Vec<(String, f64, Vec<(String, f64)>)>,
+    pub summary: Vec<crate::cell::TaskTimes>,
 }
 
 /// Stack of each task's coroutine: as large as a main thread's, so a task may nest calls as
@@ -349,11 +349,8 @@ pub fn run_tasks(cell: &SharedCell, caller: &Caller) -> Fallible<()> {
                     .sched
                     .yielders
                     .push((name.clone(), y as *const _));
-                let r = caller.run(&body);
-                r.map_err(|e| {
-                    let _ = line;
-                    e
-                })
+                let _ = line;
+                caller.run(&body)
             },
         ));
     }
