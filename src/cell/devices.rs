@@ -336,7 +336,9 @@ impl Cell {
             if !hit {
                 hit = self.robots.iter().any(|r| {
                     let (checker, w) = r.controller.placed();
-                    w.is_some_and(|w| checker.cast_ray(w, &origin.coords, &dir, reach).is_some())
+                    let empty = World::new();
+                    let w = w.unwrap_or(&empty);
+                    checker.cast_ray(w, &origin.coords, &dir, reach).is_some()
                 });
             }
             let (signal, name) = (b.signal.clone(), c.name.clone());
@@ -380,13 +382,13 @@ impl Cell {
                     continue;
                 }
                 let (checker, w) = r.controller.placed();
-                if let Some(w) = w {
-                    consider(
-                        checker
-                            .cast_ray(w, &origin, &dir, s.range)
-                            .map(|h| h.distance),
-                    );
-                }
+                let empty = World::new();
+                let w = w.unwrap_or(&empty);
+                consider(
+                    checker
+                        .cast_ray(w, &origin, &dir, s.range)
+                        .map(|h| h.distance),
+                );
             }
             let value = match s.threshold {
                 Some(t) => {

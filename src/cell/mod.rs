@@ -332,7 +332,9 @@ impl Cell {
             source: Box::new(source),
         };
         c.set_interpolation_cycle(self.dt).map_err(lift)?;
-        if c.world().is_none() {
+        // A robot alone keeps the world it has (none, like a plain controller); with others
+        // each holds a copy of the shared static world.
+        if c.world().is_none() && !self.robots.is_empty() {
             let statics = self
                 .robots
                 .first()
@@ -976,9 +978,10 @@ impl Cell {
         let time = self.time;
         let n = self.robots.len();
         let mut found = None;
+        let empty = World::new();
         'outer: for a in 0..n {
             let (ca, wa) = self.robots[a].controller.placed();
-            let Some(wa) = wa else { continue };
+            let wa = wa.unwrap_or(&empty);
             if let Some(c) = ca.contact_with_objects(wa, &self.dynamic, 0.0) {
                 found = Some(CellError::PartCollision {
                     time,
@@ -989,7 +992,7 @@ impl Cell {
             }
             for b in a + 1..n {
                 let (cb, wb) = self.robots[b].controller.placed();
-                let Some(wb) = wb else { continue };
+                let wb = wb.unwrap_or(&empty);
                 if let Some(c) = ca.contact_with_robot(wa, cb, wb, 0.0) {
                     found = Some(CellError::RobotCollision {
                         time,

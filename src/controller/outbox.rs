@@ -286,7 +286,10 @@ impl Controller {
         } else {
             self.q.clone()
         };
-        let world = self.world.get_or_insert_with(crate::world::World::new);
+        // Without a cell of its own the robot is placed against an empty one (and keeps none,
+        // so a recording sees no cell appear).
+        let mut empty = crate::world::World::new();
+        let world = self.world.as_mut().unwrap_or(&mut empty);
         self.checker.place(&self.model, world, &q, &self.tool)?;
         Ok(())
     }
