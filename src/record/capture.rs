@@ -434,6 +434,8 @@ impl Capture {
     /// Records a controller event on `/log` (a taught point also on `/tf` and `/scene`).
     pub fn event(&mut self, e: &Event) {
         match e {
+            // Path triggers are the cell's business: it records what they switch.
+            Event::Trigger { .. } => {}
             Event::Contact {
                 command,
                 contact,
