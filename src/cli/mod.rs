@@ -10,6 +10,7 @@ mod fk;
 mod ik;
 mod jacobian;
 mod joints;
+mod live;
 mod log;
 mod repl;
 mod run;
@@ -174,6 +175,8 @@ enum Command {
         args: ScriptArgs,
         #[command(flatten)]
         log: LogArgs,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// The teach-in REPL: jog, teach, try moves, and save the session as a program.
     Repl {
@@ -185,6 +188,8 @@ enum Command {
         /// Record the session to this MCAP file (simulated time).
         #[arg(long, value_name = "FILE")]
         log: Option<PathBuf>,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// Inspect, export and repair MCAP recordings.
     Log {
@@ -272,9 +277,19 @@ enum Command {
 pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { script, args, log } => {
+        Command::Run {
+            script,
+            args,
+            log,
+            live,
+        } => {
             args.warn_about_robot();
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
             let opts = robosim::script::ScriptOptions {
+                live,
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
                     joints_every: log.log_every.max(1),
@@ -285,11 +300,21 @@ pub fn run() -> anyhow::Result<ExitCode> {
             };
             run::run(&script, &opts)
         }
-        Command::Repl { args, points, log } => {
+        Command::Repl {
+            args,
+            points,
+            log,
+            live,
+        } => {
             args.warn_about_robot();
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
             repl::repl(
                 robosim::script::ScriptOptions {
                     log,
+                    live,
                     ..args.options()
                 },
                 points,
