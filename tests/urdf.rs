@@ -401,8 +401,101 @@ fn collada_visuals_and_material_colours() {
     // The file's node matrix scales millimetres to metres: the flange part is centimetres big.
     let r = vertices.iter().map(|p| p.norm()).fold(0.0, Real::max);
     assert!(r > 0.02 && r < 0.3, "{r}");
-    // ABB-style orange from the URDF's material, else the file's own colour.
-    assert!(v[0].rgba.iter().all(|c| (0.0..=1.0).contains(c)));
+    // The URDF names no material for it: the colour is the COLLADA file's own diffuse
+    // `<color sid="diffuse">0.00200704 0.00200704 0.00200704 1</color>`.
+    assert_eq!(v[0].rgba, [0.00200704, 0.00200704, 0.00200704, 1.0]);
+}
+
+/// The bounding box (min, max) and the triangle count of a binary STL file, read here from
+/// its bytes (80-byte header, a u32 count, 50-byte records: normal, three vertices).
+fn stl_box(path: &Path) -> ([f64; 3], [f64; 3], usize) {
+    let b = std::fs::read(path).unwrap();
+    let n = u32::from_le_bytes(b[80..84].try_into().unwrap()) as usize;
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for k in 0..n {
+        for v in 0..3 {
+            for (c, (lo, hi)) in lo.iter_mut().zip(hi.iter_mut()).enumerate() {
+                let at = 84 + 50 * k + 12 + 12 * v + 4 * c;
+                let x = f64::from(f32::from_le_bytes(b[at..at + 4].try_into().unwrap()));
+                *lo = lo.min(x);
+                *hi = hi.max(x);
+            }
+        }
+    }
+    (lo, hi, n)
+}
+
+#[test]
+fn visual_meshes_are_drawn_in_the_recording_in_their_colours() {
+    use foxglove::messages as fx;
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("pendulum.mcap");
+    let opts = robosim::script::ScriptOptions {
+        robot: Some(repo_path(PENDULUM)),
+        robot_options: LoadOptions {
+            tip: Some("link2".into()),
+            ..LoadOptions::default()
+        },
+        log: Some(log.clone()),
+        ..Default::default()
+    };
+    let (_, r) = crate::util::run_script("move_joints([0.3, -0.5]);", "p.rhai", &opts);
+    r.unwrap_or_else(|e| panic!("{e}"));
+    let msgs = crate::log::messages(&log);
+    let snapshot: fx::SceneUpdate = msgs
+        .iter()
+        .rfind(|m| m.topic == "/scene/static")
+        .unwrap()
+        .decode();
+    let meshes = repo_path(
+        "tests/fixtures/urdf/example-robot-data/robots/double_pendulum_description/meshes",
+    );
+    // link1 hangs from joint1, link2 from joint2 (the URDF's parent/child links); both
+    // visuals say rgba="0.64706 0.61961 0.58824 1"; base_link.stl is not shipped (no shape).
+    for (joint, file) in [("joint1", "link1.stl"), ("joint2", "link2.stl")] {
+        let e: Vec<&fx::SceneEntity> = snapshot
+            .entities
+            .iter()
+            .filter(|e| e.id.starts_with(&format!("robot/{joint}/visual")))
+            .collect();
+        assert_eq!(
+            e.len(),
+            1,
+            "{joint}: {:?}",
+            snapshot.entities.iter().map(|e| &e.id).collect::<Vec<_>>()
+        );
+        assert_eq!(e[0].frame_id, joint);
+        assert!(e[0].frame_locked);
+        let t = &e[0].triangles[0];
+        let c = t.color.unwrap();
+        for (got, want) in [c.r, c.g, c.b, c.a]
+            .iter()
+            .zip([0.64706, 0.61961, 0.58824, 1.0])
+        {
+            assert!((got - want).abs() < 1e-6, "{joint}: colour {c:?}");
+        }
+        let (lo, hi, n) = stl_box(&meshes.join(file));
+        assert_eq!(t.indices.len(), 3 * n, "{joint}: every triangle of {file}");
+        let p = t.pose.unwrap().position.unwrap();
+        assert!(
+            p.x.abs() + p.y.abs() + p.z.abs() < 1e-12,
+            "the origin xyz=\"0 0 0\""
+        );
+        for (c, (lo, hi)) in lo.iter().zip(hi).enumerate() {
+            let xs = t.points.iter().map(|q| [q.x, q.y, q.z][c]);
+            let (min, max) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+            assert!(
+                (min - lo).abs() < 1e-9 && (max - hi).abs() < 1e-9,
+                "{joint} axis {c}"
+            );
+        }
+    }
+    assert!(!snapshot
+        .entities
+        .iter()
+        .any(|e| e.id.starts_with("robot/base/visual")));
 }
 
 // ------------------------------------------------------------------ IK

@@ -271,6 +271,9 @@ pub struct Recorder {
     /// The robot's explicit collision shapes: `name` is the frame each is drawn
     /// frame-locked to (a link's, or `flange`), `placement` its pose there.
     robot_geometry: Vec<SceneObject>,
+    /// What the robot looks like (a URDF's visuals), each with its RGBA colour: `name` is
+    /// the frame each is drawn frame-locked to (`base` or a link's), `placement` its pose there.
+    robot_visuals: Vec<(SceneObject, [f32; 4])>,
     /// Collision markers: the contact point and the two bodies.
     contacts: Vec<(Vec3, String)>,
 }
@@ -479,6 +482,7 @@ impl Recorder {
             robot_due: true,
             obstacles: Vec::new(),
             robot_geometry: Vec::new(),
+            robot_visuals: Vec::new(),
             attached: None,
             contacts: Vec::new(),
         }
@@ -790,6 +794,12 @@ impl Recorder {
             add_shape(&mut e, &o.shape, &o.placement, ROBOT_GEOMETRY_COLOR);
             entities.push(e);
         }
+        for (i, (o, c)) in self.robot_visuals.iter().enumerate() {
+            let mut e = entity(t, &o.name, format!("robot/{}/visual{i}", o.name), true);
+            let color = rgba(c[0].into(), c[1].into(), c[2].into(), c[3].into());
+            add_shape(&mut e, &o.shape, &o.placement, color);
+            entities.push(e);
+        }
         for o in &self.obstacles {
             let mut e = entity(t, WORLD_FRAME, format!("object/{}", o.name), false);
             add_shape(&mut e, &o.shape, &o.placement, OBSTACLE_COLOR);
@@ -864,14 +874,21 @@ impl Recorder {
         self.write_static(ns(time))
     }
 
-    /// The robot's explicit collision geometry (link shapes and the tool's), each in the
-    /// frame named by its `name`: drawn on `/scene/static` beside the link skeleton, at once
-    /// when it changed (the same shapes again write nothing).
-    pub fn robot_geometry(&mut self, time: Real, shapes: Vec<SceneObject>) -> Result<(), LogError> {
-        if shapes == self.robot_geometry {
+    /// The robot's explicit collision geometry (link shapes and the tool's) and its visual
+    /// shapes with their colours, each in the frame named by its `name`: drawn on
+    /// `/scene/static` beside the link skeleton, at once when they changed (the same shapes
+    /// again write nothing).
+    pub fn robot_geometry(
+        &mut self,
+        time: Real,
+        shapes: Vec<SceneObject>,
+        visuals: Vec<(SceneObject, [f32; 4])>,
+    ) -> Result<(), LogError> {
+        if shapes == self.robot_geometry && visuals == self.robot_visuals {
             return Ok(());
         }
         self.robot_geometry = shapes;
+        self.robot_visuals = visuals;
         self.write_static(ns(time))
     }
 

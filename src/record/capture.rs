@@ -250,8 +250,9 @@ impl Capture {
 
     /// The robot's explicit collision shapes (link shapes from the robot file and the
     /// tool's), drawn on `/scene/static` frame-locked to their link frame (the tool's to
-    /// `flange`). The capsules generated from the joint table are left out: the link
-    /// skeleton shows them.
+    /// `flange`), and its visual shapes (a URDF's `<visual>`s) in their colours, frame-locked
+    /// to `base` (shapes fixed to the robot's world frame) or their link's frame. The
+    /// capsules generated from the joint table are left out: the link skeleton shows them.
     pub fn robot_geometry(&mut self, model: &RobotModel, shapes: &[RobotShape], time: Real) {
         let objects: Vec<SceneObject> = shapes
             .iter()
@@ -265,7 +266,29 @@ impl Capture {
                 placement: s.frame_from_shape,
             })
             .collect();
-        self.each(|r| r.robot_geometry(time, objects.clone()));
+        // `visuals.base` is in the frame `model.base` is given in: placed in `base`'s frame.
+        let base_from_world = model.base.inverse();
+        let base = model.visuals.base.iter().map(|v| {
+            let placement = base_from_world * v.placed.frame_from_shape;
+            ("base", v, placement)
+        });
+        let links = model.visuals.links.iter().enumerate().flat_map(|(i, vs)| {
+            let frame = model.joints.get(i).map_or("flange", |j| j.name.as_str());
+            vs.iter()
+                .map(move |v| (frame, v, v.placed.frame_from_shape))
+        });
+        let visuals: Vec<(SceneObject, [f32; 4])> = base
+            .chain(links)
+            .map(|(frame, v, placement)| {
+                let o = SceneObject {
+                    name: frame.to_string(),
+                    shape: v.placed.shape.clone(),
+                    placement,
+                };
+                (o, v.rgba)
+            })
+            .collect();
+        self.each(|r| r.robot_geometry(time, objects.clone(), visuals.clone()));
     }
 
     /// The controller's points now (name, world pose), taught or loaded: drawn with their

@@ -221,6 +221,10 @@ fn build_robot(
     // The robot stands at `base` in the world; its Cartesian targets are given in that
     // frame too (its user frame starts as its own base, as $BASE = $ROBROOT on a KUKA).
     m.base = base * m.base;
+    // Shapes drawn fixed to the robot's world frame stand with it.
+    for v in &mut m.visuals.base {
+        v.placed.frame_from_shape = base * v.placed.frame_from_shape;
+    }
     let mut c = Controller::new(m);
     lift(c.set_base(base))?;
     if let Some(t) = tool {
