@@ -4,7 +4,7 @@
 //! The same hour again with MCAP recording at the default rate into a temporary file
 //! (target ≥ 1000×), and the logging overhead per cycle.
 //!
-//! Run: `cargo bench --bench controller`.
+//! Run: `cargo bench --features bench --bench controller`.
 //!
 //! For profiling, two environment variables shorten the one-shot runs (criterion's loop is
 //! unchanged): `ROBOSIM_BENCH_SECONDS` (robot time of each run, default 3600) and

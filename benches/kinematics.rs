@@ -13,7 +13,7 @@
 //!   robosim's FK, not the solver's own flag) and its median time per solve.
 //! * Jacobian: the 6×n base-frame Jacobian, UR5 and Panda.
 //!
-//! Run: `cargo bench --bench kinematics -- --warm-up-time 1 --measurement-time 3`.
+//! Run: `cargo bench --features bench --bench kinematics -- --warm-up-time 1 --measurement-time 3`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use k::prelude::*;

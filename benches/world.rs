@@ -5,7 +5,7 @@
 //! real time). (3) The full check of `robots/ur5_gripper.toml` (explicit wrist cylinder and
 //! three gripper shapes on the tool) against the same cell, for the cost of explicit shapes.
 //!
-//! Run: `cargo bench --bench world`.
+//! Run: `cargo bench --features bench --bench world`.
 
 #[path = "hour_program.rs"]
 mod hour_program;

@@ -23,7 +23,7 @@ assert(msg.contains("invalid zone"), msg);
 // A taught point that does not exist.
 msg = "";
 try { move_ptp("nowhere"); } catch (e) { msg = e; }
-assert(msg.contains("no taught point named \"nowhere\""), msg);
+assert(msg.contains("no taught point or named configuration \"nowhere\""), msg);
 
 assert_near(where().joints, before.joints, 0.0, "still where it was");
 assert(cycle_time() == before.time, "no time passed");

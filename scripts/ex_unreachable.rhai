@@ -33,8 +33,8 @@ let target = pose(d * cos(deg(30)), d * sin(deg(30)), 0);
 let e = message_of(|| r.ik(target));
 assert(type_of(e) == "string", "the caught error is the message");
 let beyond_mm = (d - (l1 + l2)) * 1000.0;
-let expected = `target is ${fixed(beyond_mm, 1)} mm beyond the reach of planar_2r (max ${fixed(l1 + l2, 2)} m)`;
-assert(expected == "target is 112.4 mm beyond the reach of planar_2r (max 1.70 m)", expected);
+let expected = `target is ${fixed(beyond_mm, 1)} mm beyond the reach of planar_2r (max ${fixed((l1 + l2) * 1000.0, 1)} mm)`;
+assert(expected == "target is 112.4 mm beyond the reach of planar_2r (max 1700.0 mm)", expected);
 assert(e == expected, `message: ${e}`);
 // The same error from every IK entry point with a closed form.
 for f in [|| r.ik_all(target), || r.ik_closest(target, [0, 0]), || r.ik_config(target, "up")] {
@@ -52,7 +52,7 @@ let x = 0.1;
 let y = 0.15;
 let inside_mm = (abs(l1 - l2) - sqrt(x * x + y * y)) * 1000.0;
 let e = message_of(|| r.ik(pose(x, y, 0)));
-let expected = `target is ${fixed(inside_mm, 1)} mm inside the inner boundary of the workspace of planar_2r (min ${fixed(abs(l1 - l2), 2)} m)`;
+let expected = `target is ${fixed(inside_mm, 1)} mm inside the inner boundary of the workspace of planar_2r (min ${fixed(abs(l1 - l2) * 1000.0, 1)} mm)`;
 assert(e == expected, `message: ${e}, expected ${expected}`);
 assert(e.contains("119.7 mm inside"), e);
 

@@ -3,7 +3,7 @@
 // metres and degrees.
 
 // Units
-print(`90° = ${deg(90)} rad, 280 mm = ${mm(280)} m, π/4 rad = ${to_deg(PI() / 4)}°`);
+print(`90° = ${fmt(deg(90), 6)} rad, 280 mm = ${mm(280)} m, π/4 rad = ${to_deg(PI() / 4)}°`);
 
 // Vectors
 let v = vec3(1, 2, 3);               // integers are fine wherever numbers are expected
@@ -50,4 +50,13 @@ for name in all.keys() {
     print(`  ${name}: ${all[name]}`);
 }
 assert_near(robot.fk(q0).translation, vec3(0.280, 0, 0.565), 1e-12);
+
+// Trajectories with the Robotics Toolbox's names: samples, nothing moves. jtraj is a quintic
+// from rest to rest; at half time every joint is half way, at 15/8 of its mean speed.
+let tr = jtraj(q0, q1, [0.0, 0.5, 1.0, 1.5, 2.0]);          // times in seconds
+print(`jtraj at t = ${tr.t[2]} s: q = ${fmt(tr.q[2].map(|x| to_deg(x)), 2)}°, qd = ${fmt(tr.qd[2], 4)} rad/s`);
+assert_near(tr.q[2], q1.map(|x| x / 2.0), 1e-15);
+assert_near(tr.qd[2][0], 15.0 / 8.0 * deg(30) / 2.0, 1e-15);
+// fmt(x, decimals) rounds what is printed; the values themselves stay exact.
+print(`π rounded: ${fmt(PI(), 3)}, round_to(π, 3) = ${round_to(PI(), 3)}`);
 print("example_tour: ok");

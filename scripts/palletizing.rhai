@@ -31,4 +31,4 @@ for r in 0..rows {
 }
 move_ptp("home");
 assert(placed == rows * cols);
-print(`palletizing: ${placed} parts in ${cycle_time()} s`);
+print(`palletizing: ${placed} parts in ${fmt(cycle_time(), 2)} s`);

@@ -30,4 +30,4 @@ assert_near(joints(), point("home").joints, 1e-12, "back home");
 // L/v + v/a = 1.0833 s; two approaches and two 0.3 s waits per cycle.
 let lower = cycles * (2 * (0.1 / 0.1 + 0.1 / 1.2) + 2 * 0.3);
 assert(t > lower, `cycle time ${t} s below the bound ${lower} s`);
-print(`pick and place: ${cycles} cycles in ${t} s (${t / cycles} s per part)`);
+print(`pick and place: ${cycles} cycles in ${fmt(t, 2)} s (${fmt(t / cycles, 2)} s per part)`);

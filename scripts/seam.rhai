@@ -33,4 +33,4 @@ assert_near(samples[samples.len() - 1].tcp, c, 1e-9, "ends at the last seam poin
 // the corners a little).
 let length = mm(100) + PI() * mm(50) + mm(100);
 assert(cycle_time() > 0.9 * length / 0.05, `cycle time ${cycle_time()} s`);
-print(`seam: ${to_mm(length)} mm in ${cycle_time()} s, ${samples.len()} interpolation cycles`);
+print(`seam: ${fmt(to_mm(length), 1)} mm in ${fmt(cycle_time(), 2)} s, ${samples.len()} interpolation cycles`);

@@ -253,6 +253,7 @@ impl Capture {
                 description,
                 time,
                 origin,
+                ..
             } => self.log_command(*time, origin.as_ref(), |at| {
                 format!("{command}{at} started: {description}")
             }),

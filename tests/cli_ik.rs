@@ -169,7 +169,7 @@ fn ik_unreachable_message_reads_as_documented() {
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(
         stderr(&o).trim(),
-        "error: target is 112.4 mm beyond the reach of planar_2r (max 1.70 m)"
+        "error: target is 112.4 mm beyond the reach of planar_2r (max 1700.0 mm)"
     );
 }
 
@@ -352,4 +352,37 @@ fn jacobian_text_names_rows_and_measures() {
     ] {
         assert!(s.contains(word), "{word}: {s}");
     }
+}
+
+#[test]
+fn ik_takes_a_position_and_yaw_pitch_roll_in_the_robot_files_units() {
+    // The UR5 file states mm and degrees: x, y, z = 400, 100, 300 mm and ypr = (0°, 180°, 0°)
+    // is Rz(0)·Ry(180°)·Rx(0) = diag(−1, 1, −1) — the same target as this matrix in metres.
+    let by_matrix = json_of(&[
+        "ik",
+        "ur5",
+        "--pose-json",
+        "[[-1,0,0,0.4],[0,1,0,0.1],[0,0,-1,0.3],[0,0,0,1]]",
+        "--json",
+    ]);
+    let by_xyz = json_of(&[
+        "ik", "ur5", "--xyz", "400,100,300", "--ypr", "0,180,0", "--json",
+    ]);
+    let (a, b) = (solutions(&by_matrix), solutions(&by_xyz));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert!(same_mod_2pi(x, y, 1e-9), "{x:?} vs {y:?}");
+    }
+    // planar_2r states metres and degrees: --xyz in metres; --ypr defaults to 0,0,0.
+    let o = robosim(&["ik", "planar_2r", "--xyz", "1.2,0.5,0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.starts_with("target x = 1.2 m, y = 0.5 m, z = 0 m"), "{text}");
+    // A wrong count names the flag and the unit.
+    let o = robosim(&["ik", "ur5", "--xyz", "400,100"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--xyz takes 3 values in mm"), "{}", stderr(&o));
+    // Not both forms at once.
+    let o = robosim(&["ik", "ur5", "--xyz", "400,100,300", "--pose-json", "[]"]);
+    assert_eq!(o.status.code(), Some(2));
 }

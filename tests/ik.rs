@@ -112,7 +112,7 @@ fn planar_2r_unreachable_message_reads_as_specified() {
     let err = solve(&model, &Pose::translation(1.8124, 0.0, 0.0)).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "target is 112.4 mm beyond the reach of planar_2r (max 1.70 m)"
+        "target is 112.4 mm beyond the reach of planar_2r (max 1700.0 mm)"
     );
 }
 

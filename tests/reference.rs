@@ -755,3 +755,44 @@ fn pose_products_match_the_reference() {
         );
     }
 }
+
+/// The canonical sign of a quaternion (w ≥ 0; for w = 0 the first non-zero of x, y, z
+/// positive), applied to the reference values here, as SciPy's `as_quat(canonical=True)`.
+fn canonical_wxyz(q: [Real; 4]) -> [Real; 4] {
+    let first = q.iter().copied().find(|c| c.abs() > 1e-15).unwrap_or(1.0);
+    if first < 0.0 {
+        q.map(|c| -c)
+    } else {
+        q
+    }
+}
+
+#[test]
+fn quaternions_from_rotations_and_slerp_are_canonical_as_scipy_returns_them() {
+    let mut n = 0;
+    for case in rotation_cases("random") {
+        let r = rotation(&case["matrix"]);
+        let want = canonical_wxyz(array::<4>(&case["quat_wxyz"]));
+        let got = quat_to_wxyz(&quat_from_rotation(&r));
+        for (a, b) in got.iter().zip(&want) {
+            assert!((a - b).abs() < TOL, "{}: {got:?} vs {want:?}", id(case));
+        }
+        n += 1;
+    }
+    assert!(n > 0);
+    for case in cases("slerp", "cases") {
+        let quat = |key: &str| {
+            let [w, x, y, z] = array::<4>(&case[key]);
+            quat_from_wxyz(w, x, y, z).expect("unit quaternion")
+        };
+        let (q1, q2) = (quat("q1_wxyz"), quat("q2_wxyz"));
+        let quats = case["quats_wxyz"].as_array().expect("quats");
+        for (k, &t) in nums(&case["t"]).iter().enumerate() {
+            let got = quat_to_wxyz(&slerp(&q1, &q2, t));
+            let want = canonical_wxyz(array::<4>(&quats[k]));
+            for (a, b) in got.iter().zip(&want) {
+                assert!((a - b).abs() < TOL, "{} t = {t}: {got:?} vs {want:?}", id(case));
+            }
+        }
+    }
+}

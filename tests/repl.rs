@@ -371,7 +371,7 @@ save_points(\"session.toml\")
     assert!(program.contains("move_circ(["), "{program}");
     assert!(
         program.contains(
-            "teach(\"A\", #{speed: 0.2, zone: 0.005, params: #{\"gripper\": \"open\", \"n\": 3}});"
+            "teach(\"A\", #{speed: 0.2, zone: mm(5), params: #{\"gripper\": \"open\", \"n\": 3}});"
         ),
         "{program}"
     );

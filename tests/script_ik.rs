@@ -115,7 +115,7 @@ fn unreachable_target_is_a_readable_error_at_the_call() {
     let e = error("let r = load_robot(\"planar_2r\");\nlet s = r.ik(pose(1.8124, 0, 0));");
     assert_eq!(
         e.message,
-        "target is 112.4 mm beyond the reach of planar_2r (max 1.70 m)"
+        "target is 112.4 mm beyond the reach of planar_2r (max 1700.0 mm)"
     );
     assert_eq!(e.line, Some(2), "{e}");
 }
@@ -138,7 +138,7 @@ fn unreachable_target_can_be_caught_as_the_message_string() {
         out,
         [
             "string",
-            "target is 112.4 mm beyond the reach of planar_2r (max 1.70 m)"
+            "target is 112.4 mm beyond the reach of planar_2r (max 1700.0 mm)"
         ]
     );
 }

@@ -29,3 +29,8 @@ mod world;
 mod log;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
 mod repl;
+// A newcomer's first hour: implausible units warned, errors naming the typed command,
+// typo suggestions, the REPL's start, readable saved programs, robot names and files.
+mod first_hour;
+// The Robotics Toolbox's trajectory functions and the controller's exact recorded rates.
+mod traj;

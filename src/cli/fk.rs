@@ -7,7 +7,7 @@ use robosim::model::{fmt_joint, load_robot};
 use std::process::ExitCode;
 
 pub fn fk(robot: &str, joints: &str, deg: bool, json: bool) -> anyhow::Result<ExitCode> {
-    let model = load_robot(&super::robot_path(robot))?;
+    let model = load_robot(&super::robot_path(robot)?)?;
     let q = joint_vector(&model, "--joints", joints, deg)?;
     warn_outside_limits(&model, &q);
     let mut data = FkData::new(&model);

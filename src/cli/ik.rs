@@ -1,6 +1,10 @@
-//! `robosim ik ROBOT --pose-json M [--all] [--near q1,...] [--deg] [--json]`: every
-//! closed-form IK solution of a target pose, labelled, or the numeric solver's result for
-//! robots without a closed form.
+//! `robosim ik ROBOT (--pose-json M | --xyz X,Y,Z [--ypr A,B,C]) [--all] [--near q1,...]
+//! [--deg] [--json]`: every closed-form IK solution of a target pose, labelled, or the
+//! numeric solver's result for robots without a closed form.
+//!
+//! `--xyz` and `--ypr` are in the units the robot file states (`[robot] units`), millimetres
+//! and degrees when it states none (a URDF file, say); the text output repeats the target
+//! with its units. `--pose-json` is a 4×4 matrix in metres.
 //!
 //! Exit status: 0 solved; 1 the target is unreachable (the reason on stderr); 2 bad input
 //! (robot file, JSON, a matrix that is not a homogeneous transform, `--near` values).
@@ -19,7 +23,9 @@ use std::process::ExitCode;
 /// The parsed `ik` arguments.
 pub struct IkArgs<'a> {
     pub robot: &'a str,
-    pub pose_json: &'a str,
+    pub pose_json: Option<&'a str>,
+    pub xyz: Option<&'a str>,
+    pub ypr: Option<&'a str>,
     pub all: bool,
     pub near: Option<&'a str>,
     pub deg: bool,
@@ -27,8 +33,20 @@ pub struct IkArgs<'a> {
 }
 
 pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
-    let model = load_robot(&super::robot_path(args.robot))?;
-    let target = parse_pose(args.pose_json)?;
+    let path = super::robot_path(args.robot)?;
+    let model = load_robot(&path)?;
+    let target = match (args.pose_json, args.xyz) {
+        (Some(m), _) => parse_pose(m)?,
+        (None, Some(xyz)) => {
+            let units = FileUnits::of(&path);
+            let p = xyz_ypr_pose(xyz, args.ypr.unwrap_or("0,0,0"), &units)?;
+            if !args.json {
+                println!("target {}", units.describe(&p));
+            }
+            p
+        }
+        (None, None) => bail!("give the target as --pose-json MATRIX or --xyz X,Y,Z [--ypr A,B,C]"),
+    };
     let near = args
         .near
         .map(|s| joint_vector(&model, "--near", s, args.deg))
@@ -130,6 +148,93 @@ fn sort_nearest_first(solutions: &mut [IkSolution], reference: &[f64]) {
                 .total_cmp(&joint_distance(&b.joints, reference, None))
         })
     });
+}
+
+/// The length and angle units a robot file states (`[robot] units`), mm and degrees when it
+/// states none or cannot be read as TOML.
+pub struct FileUnits {
+    pub length: &'static str,
+    pub angle: &'static str,
+}
+
+impl FileUnits {
+    pub fn of(path: &std::path::Path) -> FileUnits {
+        let units = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| t.parse::<toml::Table>().ok())
+            .and_then(|t| t.get("robot")?.get("units").cloned());
+        let get = |k: &str| {
+            units
+                .as_ref()
+                .and_then(|u| u.get(k))
+                .and_then(|v| v.as_str().map(str::to_string))
+        };
+        FileUnits {
+            length: if get("length").as_deref() == Some("m") { "m" } else { "mm" },
+            angle: if get("angle").as_deref() == Some("rad") { "rad" } else { "deg" },
+        }
+    }
+
+    fn metres(&self, v: f64) -> f64 {
+        if self.length == "m" {
+            v
+        } else {
+            v / 1000.0
+        }
+    }
+
+    fn radians(&self, v: f64) -> f64 {
+        if self.angle == "rad" {
+            v
+        } else {
+            v.to_radians()
+        }
+    }
+
+    /// The pose in these units: `x = 400 mm, ... yaw-pitch-roll (0°, 180°, 0°)`.
+    fn describe(&self, p: &Pose) -> String {
+        let t = p.translation.vector;
+        let l = |v: f64| {
+            if self.length == "m" {
+                format!("{v} m")
+            } else {
+                format!("{} mm", (v * 1e3 * 1e9).round() / 1e9)
+            }
+        };
+        let a = |v: f64| {
+            if self.angle == "rad" {
+                format!("{v} rad")
+            } else {
+                format!("{}°", (v.to_degrees() * 1e9).round() / 1e9)
+            }
+        };
+        let [y, pi, r] = robosim::math::ypr_from_rotation(&p.rotation);
+        format!(
+            "x = {}, y = {}, z = {}, yaw-pitch-roll Rz·Ry·Rx = ({}, {}, {})",
+            l(t.x),
+            l(t.y),
+            l(t.z),
+            a(y),
+            a(pi),
+            a(r)
+        )
+    }
+}
+
+/// The pose of `--xyz X,Y,Z --ypr A,B,C` in the robot file's units.
+fn xyz_ypr_pose(xyz: &str, ypr: &str, units: &FileUnits) -> anyhow::Result<Pose> {
+    let three = |flag: &str, s: &str, unit: &str| -> anyhow::Result<[f64; 3]> {
+        let v = super::joints::parse_joints(flag, s)?;
+        <[f64; 3]>::try_from(v.as_slice())
+            .map_err(|_| anyhow::anyhow!("{flag} takes 3 values in {unit}, got {} in {s:?}", v.len()))
+    };
+    let [x, y, z] = three("--xyz", xyz, units.length)?;
+    let [a, b, c] = three("--ypr", ypr, units.angle)?;
+    let r = robosim::math::rotation_from_ypr(units.radians(a), units.radians(b), units.radians(c));
+    Ok(robosim::math::pose_from_parts(
+        r,
+        robosim::math::Vec3::new(units.metres(x), units.metres(y), units.metres(z)),
+    ))
 }
 
 /// Parses a 4×4 row-major homogeneous matrix (metres) given as JSON.

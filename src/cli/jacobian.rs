@@ -22,7 +22,7 @@ pub fn jacobian_cmd(
     tool: bool,
     json: bool,
 ) -> anyhow::Result<ExitCode> {
-    let model = load_robot(&super::robot_path(robot))?;
+    let model = load_robot(&super::robot_path(robot)?)?;
     let q = joint_vector(&model, "--joints", joints, deg)?;
     warn_outside_limits(&model, &q);
     let frame = if tool {

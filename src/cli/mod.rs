@@ -13,8 +13,9 @@ mod log;
 mod repl;
 mod run;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -31,12 +32,14 @@ struct Cli {
 /// Options shared by the commands that run scripts.
 #[derive(clap::Args, Clone)]
 pub struct ScriptArgs {
-    /// Robot file the script gets with `robot()`.
-    #[arg(long, value_name = "FILE")]
-    robot: Option<PathBuf>,
-    /// Directory `load_robot("name")` reads `name.toml` from.
-    #[arg(long, value_name = "DIR", default_value = "robots")]
-    robots_dir: PathBuf,
+    /// Robot file the script gets with `robot()`, or a robot name from the robots directory
+    /// (`ur5`); checked before the script starts.
+    #[arg(long, value_name = "FILE|NAME")]
+    robot: Option<String>,
+    /// Directory `load_robot("name")` reads `name.toml` from [default: ./robots if it exists,
+    /// else the robots directory of the source robosim was built from].
+    #[arg(long, value_name = "DIR")]
+    robots_dir: Option<PathBuf>,
     /// Stop a script after this many Rhai operations (runaway-loop guard).
     #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations)]
     max_operations: u64,
@@ -46,14 +49,24 @@ pub struct ScriptArgs {
 }
 
 impl ScriptArgs {
-    fn options(&self) -> robosim::script::ScriptOptions {
-        robosim::script::ScriptOptions {
-            robot: self.robot.clone(),
-            robots_dir: self.robots_dir.clone(),
+    fn options(&self) -> anyhow::Result<robosim::script::ScriptOptions> {
+        let robots_dir = robots_dir(self.robots_dir.as_deref());
+        // The robot file is checked before anything runs (bad input: exit status 2).
+        let robot = match &self.robot {
+            Some(r) => {
+                let path = robot_path_in(r, &robots_dir).context("--robot")?;
+                robosim::model::load_robot(&path).context("--robot")?;
+                Some(path)
+            }
+            None => None,
+        };
+        Ok(robosim::script::ScriptOptions {
+            robot,
+            robots_dir,
             max_operations: self.max_operations,
             scene: self.scene.clone(),
             ..Default::default()
-        }
+        })
     }
 }
 
@@ -147,8 +160,15 @@ enum Command {
         /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
         robot: String,
         /// Target TCP pose: a 4×4 row-major homogeneous matrix in metres, as JSON.
-        #[arg(long, value_name = "MATRIX", allow_hyphen_values = true)]
-        pose_json: String,
+        #[arg(long, value_name = "MATRIX", allow_hyphen_values = true, required_unless_present = "xyz", conflicts_with_all = ["xyz", "ypr"])]
+        pose_json: Option<String>,
+        /// Target TCP position x,y,z in the robot file's length unit (mm by default).
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        xyz: Option<String>,
+        /// Target orientation as yaw,pitch,roll (Rz·Ry·Rx) in the robot file's angle unit
+        /// (degrees by default); default 0,0,0. Needs --xyz.
+        #[arg(long, value_name = "A,B,C", allow_hyphen_values = true, requires = "xyz")]
+        ypr: Option<String>,
         /// Every 2π-equivalent inside the limits as its own solution (plus out-of-limit ones).
         #[arg(long)]
         all: bool,
@@ -193,14 +213,14 @@ pub fn run() -> anyhow::Result<ExitCode> {
                     tf_every: log.log_tf_every.max(1),
                     scene_every: log.log_scene_every.max(1),
                 },
-                ..args.options()
+                ..args.options()?
             };
             run::run(&script, &opts)
         }
         Command::Repl { args, points, log } => repl::repl(
             robosim::script::ScriptOptions {
                 log,
-                ..args.options()
+                ..args.options()?
             },
             points,
         ),
@@ -214,7 +234,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             } => log::export(&file, &topic, out.as_deref()),
             LogCommand::Recover { input, output } => log::recover(&input, &output),
         },
-        Command::Check { paths, args } => check::check(&paths, &args.options()),
+        Command::Check { paths, args } => check::check(&paths, &args.options()?),
         Command::Fk {
             robot,
             joints,
@@ -224,13 +244,17 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Ik {
             robot,
             pose_json,
+            xyz,
+            ypr,
             all,
             near,
             deg,
             json,
         } => ik::ik(&ik::IkArgs {
             robot: &robot,
-            pose_json: &pose_json,
+            pose_json: pose_json.as_deref(),
+            xyz: xyz.as_deref(),
+            ypr: ypr.as_deref(),
             all,
             near: near.as_deref(),
             deg,
@@ -246,12 +270,61 @@ pub fn run() -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Resolves a robot argument: an existing path, or a bare name looked up as `robots/NAME.toml`.
-pub fn robot_path(arg: &str) -> PathBuf {
+/// The robots directory: `given`, else `./robots` when it exists, else the `robots`
+/// directory of the source tree this binary was built from (so that robot names work from
+/// any directory after `cargo install --path .`), else `./robots` (which then does not exist).
+pub fn robots_dir(given: Option<&Path>) -> PathBuf {
+    if let Some(d) = given {
+        return d.to_path_buf();
+    }
+    let here = PathBuf::from("robots");
+    if here.is_dir() {
+        return here;
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    if built.is_dir() {
+        built
+    } else {
+        here
+    }
+}
+
+/// Resolves a robot argument with the default robots directory (see [`robot_path_in`]).
+pub fn robot_path(arg: &str) -> anyhow::Result<PathBuf> {
+    robot_path_in(arg, &robots_dir(None))
+}
+
+/// Resolves a robot argument: a file (an existing path, or anything with a `/` or ending in
+/// `.toml`), else a robot name looked up as `NAME.toml` in `dir`; an unknown name is an
+/// error that lists the robots there.
+pub fn robot_path_in(arg: &str, dir: &Path) -> anyhow::Result<PathBuf> {
     let p = PathBuf::from(arg);
     if p.exists() || arg.contains('/') || arg.ends_with(".toml") {
-        p
-    } else {
-        PathBuf::from("robots").join(format!("{arg}.toml"))
+        return Ok(p);
     }
+    let file = dir.join(format!("{arg}.toml"));
+    if file.is_file() {
+        return Ok(file);
+    }
+    let files = robosim::script::RobotFiles {
+        robot: None,
+        robots_dir: dir.to_path_buf(),
+        scene: None,
+    };
+    let known = files.available();
+    if !dir.is_dir() {
+        anyhow::bail!(
+            "no robot named {arg:?}: the robots directory {} does not exist (give a robot file, or --robots-dir DIR)",
+            dir.display()
+        );
+    }
+    anyhow::bail!(
+        "no robot named {arg:?} in {} (robots there: {}); give a robot name or a robot file",
+        dir.display(),
+        if known.is_empty() {
+            "none".to_string()
+        } else {
+            known.join(", ")
+        }
+    )
 }

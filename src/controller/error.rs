@@ -93,8 +93,14 @@ pub enum ControllerError {
         command: &'static str,
         source: crate::motion::MotionError,
     },
-    #[error("no taught point named {name:?}{}", if .known.is_empty() { String::new() } else { format!(" (taught: {})", .known.join(", ")) })]
-    NoSuchPoint { name: String, known: Vec<String> },
+    #[error("{}", no_such_point(.name, .known, .configurations))]
+    NoSuchPoint {
+        name: String,
+        known: Vec<String>,
+        /// The robot's named configurations, when they would have been accepted too (a
+        /// motion target); empty otherwise.
+        configurations: Vec<String>,
+    },
     #[error("{command}: collision between {body_a} and {body_b} ({}) {at}", fmt_gap(*.distance, *.min_clearance))]
     Collision {
         command: &'static str,
@@ -114,6 +120,48 @@ pub enum ControllerError {
     Points(#[from] super::points::PointsError),
     #[error("{0}")]
     Kinematics(#[from] crate::kinematics::KinematicsError),
+}
+
+fn no_such_point(name: &str, known: &[String], configurations: &[String]) -> String {
+    let mut s = if configurations.is_empty() {
+        format!("no taught point named {name:?}")
+    } else {
+        format!("no taught point or named configuration {name:?}")
+    };
+    let mut lists = Vec::new();
+    if !known.is_empty() {
+        lists.push(format!("taught: {}", known.join(", ")));
+    }
+    if !configurations.is_empty() {
+        lists.push(format!("configurations: {}", configurations.join(", ")));
+    }
+    if !lists.is_empty() {
+        s.push_str(&format!(" ({})", lists.join("; ")));
+    }
+    s
+}
+
+impl ControllerError {
+    /// The same error reported under `command`, the command the user gave (`jog_joint`,
+    /// `move_joints`) rather than the motion it was carried out as (`move_ptp`).
+    pub fn in_command(mut self, command: &'static str) -> ControllerError {
+        use ControllerError::*;
+        match &mut self {
+            Unreachable { command: c, .. }
+            | JointLimit { command: c, .. }
+            | VelocityLimit { command: c, .. }
+            | Singularity { command: c, .. }
+            | ConfigurationChange { command: c, .. }
+            | TargetConfiguration { command: c, .. }
+            | PathLost { command: c, .. }
+            | InvalidZone { command: c, .. }
+            | InvalidArgument { command: c, .. }
+            | Motion { command: c, .. }
+            | Collision { command: c, .. } => *c = command,
+            NoSuchPoint { .. } | World(_) | Points(_) | Kinematics(_) => {}
+        }
+        self
+    }
 }
 
 fn fmt_gap(distance: Real, min: Real) -> String {

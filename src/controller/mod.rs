@@ -26,6 +26,7 @@ mod points;
 
 pub use crate::world::{Body, Contact};
 pub use error::{ControllerError, PathPoint};
+pub use plan::SINGULARITY_WARNING;
 pub use points::{points_from_toml, points_to_toml, PointsError, TaughtPoint};
 
 use crate::kinematics::ik::{AnalyticIk, Config, Expand, IkSolution};
@@ -160,6 +161,10 @@ pub enum Event {
         time: Real,
         /// Where the command was given ([`Controller::set_origin`]), if known.
         origin: Option<Origin>,
+        /// The joints the move is planned to end at (a blended move leaves its path before).
+        target: Vec<Real>,
+        /// The zone radius asked for (m), if any.
+        zone: Option<Real>,
     },
     MoveFinished {
         command: &'static str,
@@ -192,6 +197,30 @@ pub trait CycleObserver {
     fn cycle(&mut self, sample: &Sample<'_>);
     fn event(&mut self, _event: &Event) {}
 }
+
+/// Something worth telling the user that is not an error: the command went ahead. The
+/// controller only collects notes ([`Controller::take_notes`]); the front end words them.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Note {
+    /// A revolute joint target beyond one turn (|q| > 2π rad): most likely degrees given
+    /// where radians are expected. Targets equal to a taught point or a named configuration
+    /// are not noted.
+    ImplausibleAngle {
+        command: &'static str,
+        /// 1-based joint number and name.
+        index: usize,
+        joint: String,
+        /// The target (rad).
+        value: Real,
+    },
+    /// Collision checks are on, but the active tool has no collision shapes although its TCP
+    /// is `offset` (m, more than [`TOOL_SHAPE_NOTE_DISTANCE`]) from the flange: the tool
+    /// passes through the cell unchecked. Noted once per tool.
+    ToolWithoutShapes { offset: Real },
+}
+
+/// A tool whose TCP is farther than this from the flange (m) should have collision shapes.
+pub const TOOL_SHAPE_NOTE_DISTANCE: Real = 0.001;
 
 /// What a finished move did.
 #[derive(Debug, Clone, PartialEq)]
@@ -238,6 +267,10 @@ pub struct Controller {
     warnings: Vec<ControllerError>,
     /// Where the commands now being given come from ([`Controller::set_origin`]).
     origin: Option<Origin>,
+    /// Notes since the last [`Controller::take_notes`].
+    notes: Vec<Note>,
+    /// The tool without shapes was noted already (reset when the tool changes).
+    tool_noted: bool,
 }
 
 /// A recorded cycle (owned), for scripts and tests.
@@ -287,8 +320,130 @@ impl Controller {
             collision_step: DEFAULT_COLLISION_STEP,
             warnings: Vec::new(),
             origin: None,
+            notes: Vec::new(),
+            tool_noted: false,
             model,
         }
+    }
+
+    /// Puts the robot at rest at joints `q` without a motion (a simulator's start state, as
+    /// if it had been left there): no cycles, no time. Only before the first move; `q` must
+    /// be inside the limits.
+    pub fn place_at(&mut self, q: &[Real]) -> Result<(), ControllerError> {
+        if q.len() != self.model.dof() {
+            return Err(ControllerError::Kinematics(
+                crate::kinematics::KinematicsError::WrongJointCount {
+                    robot: self.model.name.clone(),
+                    expected: self.model.dof(),
+                    got: q.len(),
+                },
+            ));
+        }
+        if self.time != 0.0 || self.pending.is_some() {
+            return Err(invalid(
+                "place_at",
+                "the robot can only be placed before its first motion".into(),
+            ));
+        }
+        if let Some(v) = self.model.limit_violations(q).next() {
+            return Err(invalid("place_at", v.to_string()));
+        }
+        self.q.copy_from_slice(q);
+        self.halt();
+        Ok(())
+    }
+
+    /// The notes collected since the last call (oldest first).
+    pub fn take_notes(&mut self) -> Vec<Note> {
+        std::mem::take(&mut self.notes)
+    }
+
+    /// Notes made since `mark` (a length of the list) are reported under `command`, the
+    /// command as given (`move_joints` rather than the `move_ptp` it is carried out as).
+    pub(super) fn relabel_notes(&mut self, mark: usize, command: &'static str) {
+        for n in self.notes.iter_mut().skip(mark) {
+            if let Note::ImplausibleAngle { command: c, .. } = n {
+                *c = command;
+            }
+        }
+    }
+
+    /// How many notes are waiting (a mark for [`Controller::relabel_notes`]).
+    pub(super) fn note_mark(&self) -> usize {
+        self.notes.len()
+    }
+
+    /// Notes revolute joint targets beyond one turn, unless `q` is a taught point's or a
+    /// named configuration's joints (those are deliberate).
+    pub(super) fn note_joint_target(&mut self, command: &'static str, q: &[Real]) {
+        let known = self.points.iter().any(|p| p.joints == q)
+            || self.model.configurations.iter().any(|(_, c)| c == q);
+        if known {
+            return;
+        }
+        for (i, (j, v)) in self.model.joints.iter().zip(q).enumerate() {
+            if j.motion.is_revolute() && v.abs() > 2.0 * std::f64::consts::PI + 1e-9 {
+                self.notes.push(Note::ImplausibleAngle {
+                    command,
+                    index: i + 1,
+                    joint: j.name.clone(),
+                    value: *v,
+                });
+            }
+        }
+    }
+
+    /// Notes (once per tool) a tool without collision shapes whose TCP is away from the
+    /// flange, when collision checks are on.
+    pub(super) fn note_tool_shapes(&mut self) {
+        let checking = self.collision_mode != CollisionMode::Off
+            && self.world.as_ref().is_some_and(|w| !w.is_empty());
+        let offset = self.tool.translation.vector.norm();
+        if checking
+            && !self.tool_noted
+            && !self.checker.has_tool_shapes()
+            && offset > TOOL_SHAPE_NOTE_DISTANCE
+        {
+            self.tool_noted = true;
+            self.notes.push(Note::ToolWithoutShapes { offset });
+        }
+    }
+
+    /// The joints without a `max_velocity` or `max_acceleration` in the robot file (a file
+    /// meant for kinematics only): motion commands refuse to plan with them.
+    pub(super) fn check_motion_limits(&self, command: &'static str) -> Result<(), ControllerError> {
+        let missing: Vec<String> = self
+            .model
+            .joints
+            .iter()
+            .filter(|j| !j.has_motion_limits())
+            .map(|j| {
+                let what = match (j.max_velocity > 0.0, j.max_acceleration > 0.0) {
+                    (false, false) => "max_velocity and max_acceleration",
+                    (false, true) => "max_velocity",
+                    _ => "max_acceleration",
+                };
+                format!("{} ({what})", j.name)
+            })
+            .collect();
+        if missing.is_empty() {
+            return Ok(());
+        }
+        let file = self
+            .model
+            .path
+            .as_ref()
+            .map(|p| format!(" {}", p.display()))
+            .unwrap_or_default();
+        Err(invalid(
+            command,
+            format!(
+                "{} cannot move: the robot file{file} gives no speed limits for joint{} {}; motion commands need max_velocity and max_acceleration for every joint",
+                self.model.name,
+                if missing.len() == 1 { "" } else { "s" },
+                missing.join(", ")
+            ),
+        ))
     }
 
     /// Sets where the following commands come from (a script line), or clears it: their
@@ -403,6 +558,7 @@ impl Controller {
         self.flush()?;
         self.tool = flange_from_tcp;
         self.tool_correction = self.model.tool.inverse() * flange_from_tcp;
+        self.tool_noted = false;
         Ok(())
     }
 
@@ -415,6 +571,7 @@ impl Controller {
     ) -> Result<(), ControllerError> {
         self.flush()?;
         self.checker.set_tool_shapes(&self.model, shapes)?;
+        self.tool_noted = false;
         Ok(())
     }
 
@@ -533,8 +690,9 @@ impl Controller {
         self.qd.iter_mut().for_each(|v| *v = 0.0);
         self.qdd.iter_mut().for_each(|v| *v = 0.0);
         let q = self.q.clone();
+        let zero = vec![0.0; q.len()];
         for _ in 0..n {
-            self.emit(&q);
+            self.emit(&q, Some((&zero, &zero)));
         }
         let time = self.time;
         self.notify(&Event::MoveFinished {
@@ -802,6 +960,7 @@ impl Controller {
             .ok_or_else(|| ControllerError::NoSuchPoint {
                 name: name.to_string(),
                 known: self.points.iter().map(|p| p.name.clone()).collect(),
+                configurations: Vec::new(),
             })
     }
 
@@ -817,6 +976,7 @@ impl Controller {
             .ok_or_else(|| ControllerError::NoSuchPoint {
                 name: name.to_string(),
                 known: self.points.iter().map(|p| p.name.clone()).collect(),
+                configurations: Vec::new(),
             })?;
         Ok(self.points.remove(i))
     }
@@ -840,9 +1000,26 @@ impl Controller {
         Ok(n)
     }
 
-    /// A target for a taught point: its joints (a PTP there arrives exactly as taught).
+    /// A target by name: a taught point's joints (a PTP there arrives exactly as taught),
+    /// else a named configuration of the robot file (`"home"`, `"zero"`). Taught points come
+    /// first, as on a pendant, where the program's points shadow the robot's presets.
     pub fn point_target(&self, name: &str) -> Result<Target, ControllerError> {
-        Ok(Target::Joints(self.point(name)?.joints.clone()))
+        if let Some(p) = self.points.iter().find(|p| p.name == name) {
+            return Ok(Target::Joints(p.joints.clone()));
+        }
+        if let Some(q) = self.model.configuration(name) {
+            return Ok(Target::Joints(q.to_vec()));
+        }
+        Err(ControllerError::NoSuchPoint {
+            name: name.to_string(),
+            known: self.points.iter().map(|p| p.name.clone()).collect(),
+            configurations: self
+                .model
+                .configurations
+                .iter()
+                .map(|(n, _)| n.clone())
+                .collect(),
+        })
     }
 
     // ---------------------------------------------------------------- internals
@@ -853,15 +1030,25 @@ impl Controller {
         }
     }
 
-    /// Advances one cycle to joints `q` (velocities and accelerations by backward
-    /// differences), informing observers and the recording.
-    fn emit(&mut self, q: &[Real]) {
+    /// Advances one cycle to joints `q` with the planned velocities and accelerations
+    /// `rates` (the profile's values at this cycle's time; `None`: backward differences),
+    /// informing observers and the recording.
+    fn emit(&mut self, q: &[Real], rates: Option<(&[Real], &[Real])>) {
         let dt = self.cycle_time;
-        for (i, &qi) in q.iter().enumerate() {
-            let v = (qi - self.q[i]) / dt;
-            self.qdd[i] = (v - self.qd[i]) / dt;
-            self.qd[i] = v;
-            self.q[i] = qi;
+        match rates {
+            Some((qd, qdd)) => {
+                self.q.copy_from_slice(q);
+                self.qd.copy_from_slice(qd);
+                self.qdd.copy_from_slice(qdd);
+            }
+            None => {
+                for (i, &qi) in q.iter().enumerate() {
+                    let v = (qi - self.q[i]) / dt;
+                    self.qdd[i] = (v - self.qd[i]) / dt;
+                    self.qd[i] = v;
+                    self.q[i] = qi;
+                }
+            }
         }
         self.time += dt;
         if self.observers.is_empty() && self.recording.is_none() {

@@ -16,6 +16,7 @@ use crate::kinematics::ik::{
     ik_numeric, Config, Expand, IkSolution, NumericIkData, NumericIkOptions,
 };
 use crate::kinematics::singularity::singularities;
+use crate::kinematics::{jacobian, JacobianData, JacobianFrame};
 use crate::math::{pose_from_parts, wrap_angle, Pose, Real, Vec3, PI};
 use crate::motion::{path_limits, synchronized, CircPath, LinPath, Profile, ProfileKind};
 
@@ -30,6 +31,8 @@ pub(super) struct Pending {
     origin: Option<Origin>,
     /// Remaining joint vectors, `n` per cycle.
     tail: Vec<Real>,
+    /// Their velocities and accelerations (`n` per cycle each; empty: backward differences).
+    tail_rates: Rates,
     /// The move's target joints (the corner).
     corner: Vec<Real>,
     /// The TCP target position (world) and zone radius, for the containment check.
@@ -42,6 +45,8 @@ pub(super) struct Pending {
 struct Planned {
     command: &'static str,
     samples: Vec<Real>,
+    /// The exact velocities and accelerations at the samples (see [`Rates`]).
+    rates: Rates,
     profile_duration: Real,
     failure: Option<ControllerError>,
     goal: Vec<Real>,
@@ -51,6 +56,31 @@ struct Planned {
     /// TCP path length (m) for clipping the zone.
     length: Real,
     description: String,
+}
+
+/// The joint velocities and accelerations of planned cycles, `n` per cycle each, as the
+/// motion's profile gives them at the cycle's time (not differences of neighbouring cycles,
+/// which lag half a cycle). Empty when not computed: then [`Controller::emit`] falls back to
+/// backward differences. PTP rates are always computed (the profile's closed form, cheap);
+/// LIN and CIRC rates need three Jacobians a cycle and are computed only when something
+/// observes the cycles (an observer or the in-memory recording).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Rates {
+    pub qd: Vec<Real>,
+    pub qdd: Vec<Real>,
+}
+
+impl Rates {
+    fn truncate(&mut self, len: usize) {
+        self.qd.truncate(len);
+        self.qdd.truncate(len);
+    }
+
+    /// Cycle `c`'s velocities and accelerations, if computed.
+    pub(super) fn at(&self, c: usize, n: usize) -> Option<(&[Real], &[Real])> {
+        let r = c * n..(c + 1) * n;
+        Some((self.qd.get(r.clone())?, self.qdd.get(r)?))
+    }
 }
 
 /// Distance between joint vectors with revolute differences wrapped to (−π, π].
@@ -118,9 +148,13 @@ impl Controller {
     ) -> Result<MoveReport, ControllerError> {
         let command = "move_ptp";
         self.check_zone(command, opts)?;
+        self.check_motion_limits(command)?;
         let start = self.start_joints();
         let goal = match target {
-            Target::Joints(q) => q.clone(),
+            Target::Joints(q) => {
+                self.note_joint_target(command, q);
+                q.clone()
+            }
             Target::Pose { pose, config } => {
                 self.choose_solution(command, &start, pose, config.as_ref())?
             }
@@ -135,7 +169,10 @@ impl Controller {
         q: &[Real],
         opts: &MoveOptions,
     ) -> Result<MoveReport, ControllerError> {
-        self.move_ptp(&Target::Joints(q.to_vec()), opts)
+        let mark = self.note_mark();
+        let r = self.move_ptp(&Target::Joints(q.to_vec()), opts);
+        self.relabel_notes(mark, "move_joints");
+        r.map_err(|e| e.in_command("move_joints"))
     }
 
     /// Relative joint move: PTP by `dq` from the current joints.
@@ -156,7 +193,10 @@ impl Controller {
             .zip(dq)
             .map(|(a, b)| a + b)
             .collect();
-        self.move_ptp(&Target::Joints(goal), opts)
+        let mark = self.note_mark();
+        let r = self.move_ptp(&Target::Joints(goal), opts);
+        self.relabel_notes(mark, "move_ptp_rel");
+        r.map_err(|e| e.in_command("move_ptp_rel"))
     }
 
     /// Straight-line TCP motion.
@@ -167,6 +207,7 @@ impl Controller {
     ) -> Result<MoveReport, ControllerError> {
         let command = "move_lin";
         self.check_zone(command, opts)?;
+        self.check_motion_limits(command)?;
         let start = self.start_joints();
         let (end_world, wanted) = self.cartesian_goal(command, target)?;
         let start_world = self.world_tcp_of(&start)?;
@@ -198,6 +239,7 @@ impl Controller {
             },
             opts,
         )
+        .map_err(|e| e.in_command("move_lin_rel"))
     }
 
     /// Circular arc from the current TCP through `via` (its position) to `target`.
@@ -209,6 +251,7 @@ impl Controller {
     ) -> Result<MoveReport, ControllerError> {
         let command = "move_circ";
         self.check_zone(command, opts)?;
+        self.check_motion_limits(command)?;
         let start = self.start_joints();
         let (via_world, _) = self.cartesian_goal(command, via)?;
         let (end_world, wanted) = self.cartesian_goal(command, target)?;
@@ -222,11 +265,12 @@ impl Controller {
     /// Active-TCP world pose of a Cartesian move's target, and the configuration asked for.
     fn cartesian_goal(
         &mut self,
-        _command: &'static str,
+        command: &'static str,
         target: &Target,
     ) -> Result<(Pose, Option<Config>), ControllerError> {
         match target {
             Target::Joints(q) => {
+                self.note_joint_target(command, q);
                 let q = q.clone();
                 let pose = self.world_tcp_of(&q)?;
                 let config = if self.ik.is_some() {
@@ -365,19 +409,29 @@ impl Controller {
             .map_err(|source| ControllerError::Motion { command, source })?;
         let (cycles, stretch) = self.cycles_for(profile.duration());
         let mut samples = Vec::with_capacity(cycles * n);
-        for c in 1..cycles {
-            let (s, _, _) = profile.sample(c as Real * self.cycle_time * stretch);
-            samples.extend(start.iter().zip(&d).map(|(q0, di)| q0 + di * s));
-        }
-        if cycles > 0 {
-            // The last cycle lands exactly on the target (q0 + (g − q0) may round).
-            samples.extend_from_slice(goal);
+        let mut rates = Rates {
+            qd: Vec::with_capacity(cycles * n),
+            qdd: Vec::with_capacity(cycles * n),
+        };
+        for c in 1..=cycles {
+            // Executed time t runs the profile at t·stretch: q = q0 + d·s(t·stretch), so
+            // q̇ = d·s'·stretch and q̈ = d·s''·stretch².
+            let (s, sd, sdd) = profile.sample(c as Real * self.cycle_time * stretch);
+            if c < cycles {
+                samples.extend(start.iter().zip(&d).map(|(q0, di)| q0 + di * s));
+            } else {
+                // The last cycle lands exactly on the target (q0 + (g − q0) may round).
+                samples.extend_from_slice(goal);
+            }
+            rates.qd.extend(d.iter().map(|di| di * sd * stretch));
+            rates.qdd.extend(d.iter().map(|di| di * sdd * stretch * stretch));
         }
         let goal_world = self.world_tcp_of(goal)?;
         let start_world = self.world_tcp_of(start)?;
         Ok(Planned {
             command,
             samples,
+            rates,
             profile_duration: profile.duration(),
             failure: None,
             goal: goal.to_vec(),
@@ -487,6 +541,11 @@ impl Controller {
             samples.extend_from_slice(&q);
             prev2 = std::mem::replace(&mut prev, q);
         }
+        let observed = !self.observers.is_empty() || self.recording.is_some();
+        let rates = match profile {
+            Some(p) if observed => self.cartesian_rates(&path, &p, stretch, &samples),
+            _ => Rates::default(),
+        };
         // The tracked end (continuous with the path) is the corner a following move starts at.
         let goal = if failure.is_none() && cycles > 0 {
             prev
@@ -496,6 +555,7 @@ impl Controller {
         Ok(Planned {
             command,
             samples,
+            rates,
             profile_duration: duration,
             failure,
             goal,
@@ -504,6 +564,82 @@ impl Controller {
             length,
             description: path.describe(),
         })
+    }
+
+    /// The exact joint velocities and accelerations of a Cartesian move's planned cycles
+    /// (see [`Rates`]). The path's derivatives and the profile give the active TCP's twist,
+    /// `ẋ = x'(s)·ṡ` and `ẍ = x''(s)·ṡ² + x'(s)·s̈`; it is carried to the model TCP (the
+    /// Jacobian's point, `r` away: `v + ω × r`, `a + α × r + ω × (ω × r)`); then
+    /// `q̇ = J⁻¹ẋ` and `q̈ = J⁻¹(ẍ − J̇q̇)`, with `J̇q̇` a central difference of J along q̇
+    /// (1e-5 rad each way; error ≈ 1e-10 relative). Arms with fewer than six joints solve in
+    /// the least-squares sense (the path lies in what they can do). Redundant arms get no
+    /// rates (backward differences): their joint path is the tracking's choice, which the
+    /// Jacobian alone does not determine.
+    fn cartesian_rates(
+        &mut self,
+        path: &Path,
+        profile: &Profile,
+        stretch: Real,
+        samples: &[Real],
+    ) -> Rates {
+        let n = self.n();
+        if n > 6 || samples.is_empty() {
+            return Rates::default();
+        }
+        let mut out = Rates {
+            qd: Vec::with_capacity(samples.len()),
+            qdd: Vec::with_capacity(samples.len()),
+        };
+        let mut data = JacobianData::new(&self.model);
+        let w = path.angular_rate();
+        // The model TCP in the active TCP's frame.
+        let tc = self.tool_correction.inverse().translation.vector;
+        let dt = self.cycle_time;
+        for (c, q) in samples.chunks_exact(n).enumerate() {
+            let (s, sd, sdd) = profile.sample((c + 1) as Real * dt * stretch);
+            let (sd, sdd) = (sd * stretch, sdd * stretch * stretch);
+            let (dp, ddp) = path.linear_rates(s);
+            let (omega, alpha) = (w * sd, w * sdd);
+            let r = path.at(s).rotation * tc;
+            let v = dp * sd + omega.cross(&r);
+            let a = ddp * (sd * sd) + dp * sdd + alpha.cross(&r) + omega.cross(&omega.cross(&r));
+            let xd = nalgebra::DVector::from_column_slice(&[
+                v.x, v.y, v.z, omega.x, omega.y, omega.z,
+            ]);
+            let xdd = nalgebra::DVector::from_column_slice(&[
+                a.x, a.y, a.z, alpha.x, alpha.y, alpha.z,
+            ]);
+            let Some(j) = jacobian_at(&self.model, &mut data, q) else {
+                return Rates::default();
+            };
+            let Some(qd) = solve_rates(&j, &xd) else {
+                return Rates::default();
+            };
+            // J̇q̇ = |q̇|² · ∂J/∂u · u along u = q̇/|q̇|.
+            let speed = qd.norm();
+            let jdot_qd = if speed > 0.0 {
+                const H: Real = 1e-5;
+                let u = &qd / speed;
+                let step = |sign: Real| -> Vec<Real> {
+                    q.iter().zip(u.iter()).map(|(a, b)| a + sign * H * b).collect()
+                };
+                let (Some(jp), Some(jm)) = (
+                    jacobian_at(&self.model, &mut data, &step(1.0)),
+                    jacobian_at(&self.model, &mut data, &step(-1.0)),
+                ) else {
+                    return Rates::default();
+                };
+                (jp - jm) * &u * (speed * speed / (2.0 * H))
+            } else {
+                nalgebra::DVector::zeros(6)
+            };
+            let Some(qdd) = solve_rates(&j, &(xdd - jdot_qd)) else {
+                return Rates::default();
+            };
+            out.qd.extend(qd.iter());
+            out.qdd.extend(qdd.iter());
+        }
+        out
     }
 
     /// The IK solution for `target` (model TCP, world) on the same branch as `prev`,
@@ -702,13 +838,17 @@ impl Controller {
         let dt = self.cycle_time;
         let time = self.time;
         let origin = self.origin.clone();
+        self.note_tool_shapes();
         self.notify(&Event::MoveStarted {
             command: planned.command,
             description: planned.description.clone(),
             time,
             origin: origin.clone(),
+            target: planned.goal.clone(),
+            zone: planned.zone,
         });
         let mut samples = planned.samples;
+        let mut rates = planned.rates;
         let mut cycles_total = samples.len() / n;
         // Superpose the new move on the pending tail when the blend stays valid.
         if let Some(p) = self.pending.take() {
@@ -718,8 +858,9 @@ impl Controller {
                 None
             };
             match blended {
-                Some((b, used)) => {
+                Some((b, used, skip)) => {
                     samples.splice(0..used * n, b);
+                    rates = blend_rates(&p, &rates, used, skip, n);
                     // The previous move ends where this one takes over.
                     let time = self.time;
                     self.notify(&Event::MoveFinished {
@@ -736,6 +877,7 @@ impl Controller {
         // Collisions: stop at the last collision-free cycle.
         if let Some((k, e)) = self.check_cycles(planned.command, &samples) {
             samples.truncate(k * n);
+            rates.truncate(k * n);
             cycles_total = k;
             planned.failure = Some(e);
         }
@@ -762,7 +904,7 @@ impl Controller {
             }
         }
         for c in 0..keep {
-            self.emit(&samples[c * n..(c + 1) * n]);
+            self.emit(&samples[c * n..(c + 1) * n], rates.at(c, n));
         }
         let report = MoveReport {
             command: planned.command,
@@ -786,6 +928,10 @@ impl Controller {
                 command: planned.command,
                 origin,
                 tail: samples[keep * n..].to_vec(),
+                tail_rates: Rates {
+                    qd: rates.qd.get(keep * n..).map(<[Real]>::to_vec).unwrap_or_default(),
+                    qdd: rates.qdd.get(keep * n..).map(<[Real]>::to_vec).unwrap_or_default(),
+                },
                 corner: planned.goal,
                 corner_tcp: planned.goal_tcp,
                 zone: zone_used.unwrap_or(0.0),
@@ -855,17 +1001,22 @@ impl Controller {
 
     /// The widest valid blend: superposing from the first tail cycle, else a little
     /// later (a later start keeps the path closer to the corner), else `None` (exact stop).
-    fn blend(&mut self, p: &Pending, next: &[Real]) -> Option<(Vec<Real>, usize)> {
+    /// Returns the blended cycles, how many cycles of `next` they consumed and how many tail
+    /// cycles run alone first.
+    fn blend(&mut self, p: &Pending, next: &[Real]) -> Option<(Vec<Real>, usize, usize)> {
         let m = p.tail.len() / self.n();
         const TRIES: usize = 8;
-        (0..TRIES).find_map(|t| self.blend_from(p, next, m * t / TRIES))
+        (0..TRIES).find_map(|t| {
+            let skip = m * t / TRIES;
+            self.blend_from(p, next, skip).map(|(b, used)| (b, used, skip))
+        })
     }
 
     /// Runs a pending tail to its end (exact stop at the corner).
     pub(super) fn run_tail(&mut self, p: Pending) {
         let n = self.n();
         for c in 0..p.tail.len() / n {
-            self.emit(&p.tail[c * n..(c + 1) * n]);
+            self.emit(&p.tail[c * n..(c + 1) * n], p.tail_rates.at(c, n));
         }
         self.halt();
         let time = self.time;
@@ -882,6 +1033,35 @@ impl Controller {
             ..p.report
         });
     }
+}
+
+/// The rates of a blended move: the pending tail's and the next move's added where they are
+/// superposed (the positions are `tail + next − corner`), the tail's alone for the first
+/// cycles and the next move's alone after the tail; empty if either side has none.
+fn blend_rates(p: &Pending, next: &Rates, used: usize, skip: usize, n: usize) -> Rates {
+    let m = p.tail.len() / n;
+    let k = next.qd.len() / n;
+    if p.tail_rates.qd.len() != m * n || k == 0 || used > k {
+        return Rates::default();
+    }
+    let mut out = Rates {
+        qd: Vec::with_capacity(next.qd.len() + skip * n),
+        qdd: Vec::with_capacity(next.qd.len() + skip * n),
+    };
+    for j in 0..m {
+        for i in 0..n {
+            let (mut v, mut a) = (p.tail_rates.qd[j * n + i], p.tail_rates.qdd[j * n + i]);
+            if j >= skip && j - skip < k {
+                v += next.qd[(j - skip) * n + i];
+                a += next.qdd[(j - skip) * n + i];
+            }
+            out.qd.push(v);
+            out.qdd.push(a);
+        }
+    }
+    out.qd.extend_from_slice(&next.qd[used * n..]);
+    out.qdd.extend_from_slice(&next.qdd[used * n..]);
+    out
 }
 
 /// The configuration branch a Cartesian move runs on, and the one its target asks for.
@@ -916,6 +1096,20 @@ impl Path {
             Path::Circ(p) => p.angle(),
         }
     }
+    /// The TCP position's first and second derivative with respect to s (m).
+    fn linear_rates(&self, s: Real) -> (Vec3, Vec3) {
+        match self {
+            Path::Lin(p) => (p.linear_rate(), Vec3::zeros()),
+            Path::Circ(p) => p.linear_rates(s),
+        }
+    }
+    /// The angular velocity per unit s (rad, world axes).
+    fn angular_rate(&self) -> Vec3 {
+        match self {
+            Path::Lin(p) => p.angular_rate(),
+            Path::Circ(p) => p.angular_rate(),
+        }
+    }
     fn describe(&self) -> String {
         let t = self.at(1.0).translation.vector;
         let kind = match self {
@@ -929,6 +1123,34 @@ impl Path {
             t.y * 1e3,
             t.z * 1e3
         )
+    }
+}
+
+/// The base-frame Jacobian at `q` as a 6×n matrix, `None` if the kinematics fail.
+fn jacobian_at(
+    model: &crate::model::RobotModel,
+    data: &mut JacobianData,
+    q: &[Real],
+) -> Option<nalgebra::DMatrix<Real>> {
+    jacobian(model, data, q, JacobianFrame::Base).ok()?;
+    Some(nalgebra::DMatrix::from_column_slice(
+        6,
+        model.dof(),
+        data.j.as_slice(),
+    ))
+}
+
+/// `J x = b` for six joints, the least-squares solution `(JᵀJ)⁻¹Jᵀb` for fewer; `None` at
+/// a singularity.
+fn solve_rates(
+    j: &nalgebra::DMatrix<Real>,
+    b: &nalgebra::DVector<Real>,
+) -> Option<nalgebra::DVector<Real>> {
+    if j.ncols() == 6 {
+        j.clone().lu().solve(b)
+    } else {
+        let jt = j.transpose();
+        (&jt * j).cholesky().map(|c| c.solve(&(jt * b)))
     }
 }
 

@@ -50,6 +50,55 @@ pub struct Singularity {
     pub description: String,
 }
 
+/// The configuration a teach session starts in, and its name: the robot file's `home` when
+/// it is not singular (within `tol`), else the first named configuration in file order that
+/// is not, else the default configuration ([`RobotModel::default_configuration`]) with every
+/// joint moved by 20° (then 40°, 60°; 20 mm for prismatic joints), clamped to the limits,
+/// until it is not singular (name `None`). Returns the default configuration itself when no
+/// candidate is regular.
+///
+/// On a pendant the robot is where it was left; a simulator must pick a start, and a start
+/// in a singularity makes the first Cartesian jog fail (the UR5's `home`, arm upright with
+/// q5 = 0, is in a wrist and an elbow singularity).
+pub fn regular_start(model: &RobotModel, tol: Real) -> (Option<String>, Vec<Real>) {
+    let regular = |q: &[Real]| singularities(model, q, tol).is_ok_and(|s| s.is_empty());
+    let named = model
+        .configuration("home")
+        .map(|q| ("home", q))
+        .into_iter()
+        .chain(model.configurations.iter().map(|(n, q)| (n.as_str(), q.as_slice())));
+    for (name, q) in named {
+        if regular(q) {
+            return (Some(name.to_string()), q.to_vec());
+        }
+    }
+    let base = model.default_configuration();
+    for k in 1..=3 {
+        let q: Vec<Real> = model
+            .joints
+            .iter()
+            .zip(&base)
+            .map(|(j, v)| {
+                let step = if j.motion.is_revolute() {
+                    (20.0 * k as Real).to_radians()
+                } else {
+                    0.02 * k as Real
+                };
+                (v + step).clamp(j.limits.min, j.limits.max)
+            })
+            .collect();
+        if regular(&q) {
+            return (None, q);
+        }
+    }
+    let name = model
+        .configurations
+        .iter()
+        .find(|(_, q)| *q == base)
+        .map(|(n, _)| n.clone());
+    (name, base)
+}
+
 /// Singularities of `model` at `q`; empty when regular. `tol` bounds the measures (sine of
 /// the angle between axes, distance in metres, relative smallest singular value).
 pub fn singularities(

@@ -33,7 +33,7 @@ pub use pose::{
     pose_translation, pure_rotation, transform_point, transform_vector, translation,
 };
 pub use quaternion::{
-    quat_from_axis_angle, quat_from_rotation, quat_from_wxyz, quat_to_wxyz, rotation_from_quat,
+    canonical, quat_from_axis_angle, quat_from_rotation, quat_from_wxyz, quat_to_wxyz, rotation_from_quat,
     same_rotation, slerp, Quaternion,
 };
 pub use rotation::{

@@ -19,8 +19,8 @@
 //! tr = [1.0, 0, 0]             # constant transform to the next frame
 //! r = [0, 0, 0]
 //! limits = [-170, 170]         # angle unit (revolute) or length unit (prismatic)
-//! max_velocity = 180           # unit per second
-//! max_acceleration = 600       # unit per second squared
+//! max_velocity = 180           # unit per second (optional: motions need it, kinematics not)
+//! max_acceleration = 600       # unit per second squared (optional, likewise)
 //!
 //! [tool]                       # optional row flange → TCP
 //! tr = [0, 0, 0]
@@ -196,8 +196,9 @@ struct RawJoint {
     theta: Option<Spanned<Real>>,
     // common
     limits: Spanned<[Real; 2]>,
-    max_velocity: Spanned<Real>,
-    max_acceleration: Spanned<Real>,
+    // Optional: a file for kinematics only needs neither (stored as 0, see `Joint`).
+    max_velocity: Option<Spanned<Real>>,
+    max_acceleration: Option<Spanned<Real>>,
 }
 
 #[derive(Deserialize)]
@@ -346,8 +347,11 @@ impl Ctx<'_> {
                     ))
                 }
             };
-            let max_velocity = positive(&j.max_velocity, "max_velocity")?;
-            let max_acceleration = positive(&j.max_acceleration, "max_acceleration")?;
+            let max_velocity = j.max_velocity.as_ref().map_or(Ok(0.0), |v| positive(v, "max_velocity"))?;
+            let max_acceleration = j
+                .max_acceleration
+                .as_ref()
+                .map_or(Ok(0.0), |v| positive(v, "max_acceleration"))?;
             joints.push(Joint {
                 name: jname,
                 motion,

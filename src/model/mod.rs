@@ -110,10 +110,19 @@ pub struct Joint {
     pub after: Pose,
     /// Position limits (rad or m).
     pub limits: Range,
-    /// Maximum speed (rad/s or m/s).
+    /// Maximum speed (rad/s or m/s); 0 when the robot file gives none (a file meant for
+    /// kinematics only: motion commands then refuse to move, naming the joint).
     pub max_velocity: Real,
-    /// Maximum acceleration (rad/s² or m/s²).
+    /// Maximum acceleration (rad/s² or m/s²); 0 when the robot file gives none.
     pub max_acceleration: Real,
+}
+
+impl Joint {
+    /// Whether the robot file gave this joint a speed and an acceleration limit (needed for
+    /// motions, not for kinematics).
+    pub fn has_motion_limits(&self) -> bool {
+        self.max_velocity > 0.0 && self.max_acceleration > 0.0
+    }
 }
 
 /// Names accepted for `[robot] ik = "..."`: the closed-form structures, or `numeric` to

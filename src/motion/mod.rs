@@ -9,6 +9,7 @@
 //! | `quintic.rs`   | fifth-order polynomial with boundary velocities (RTB `jtraj`, one axis)    |
 //! | `profile.rs`   | [`Profile`] over the rest-to-rest kinds, signed moves, multi-axis sync   |
 //! | `path.rs`      | [`LinPath`], [`CircPath`] parameterised by s ∈ [0, 1], [`path_limits`]   |
+//! | `traj.rs`      | the Robotics Toolbox's sampled generators: `jtraj`, `mtraj`, `ctraj` ... |
 //!
 //! Conventions. Times in seconds; a profile's position is whatever its distance is measured
 //! in (rad for a joint, m for a path length, 1 for a normalised parameter s). A rest-to-rest
@@ -21,6 +22,7 @@ mod path;
 mod profile;
 mod quintic;
 mod scurve;
+pub mod traj;
 mod trapezoid;
 
 pub use path::{path_limits, CircPath, LinPath, POINT_TOLERANCE};
@@ -49,6 +51,14 @@ pub enum MotionError {
         max: Real,
         distance: Real,
         duration: Real,
+    },
+    #[error("{reason}")]
+    BadTimes { reason: String },
+    #[error("{what} has {got} values, expected {expected} (one per axis)")]
+    LengthMismatch {
+        what: &'static str,
+        expected: usize,
+        got: usize,
     },
     #[error("{distances} distances but {v_max} speed limits and {a_max} acceleration limits")]
     AxisCountMismatch {

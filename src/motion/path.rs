@@ -89,6 +89,36 @@ impl LinPath {
     pub fn end(&self) -> &Pose {
         &self.end
     }
+
+    /// The TCP's linear velocity per unit s (m): constant, `p1 − p0`.
+    pub fn linear_rate(&self) -> Vec3 {
+        pose_translation(&self.end) - pose_translation(&self.start)
+    }
+
+    /// The angular velocity per unit s (rad, world axes) of the slerp: constant along the
+    /// line (see [`slerp_rate`]).
+    pub fn angular_rate(&self) -> Vec3 {
+        slerp_rate(&self.q_start, &self.q_end)
+    }
+}
+
+/// The world angular velocity per unit s of `slerp(q0, q1, s)` (shortest rotation): with
+/// `q0* ⊗ q1 = (cos θ/2, sin θ/2 · k)` taken in the hemisphere slerp uses (its scalar part
+/// is the 4-D dot product, made ≥ 0), `slerp = q0 ⊗ (q0* ⊗ q1)^s`, so the body rate is `k θ`
+/// and the world rate `R0 · k θ`, the same at every s.
+fn slerp_rate(q0: &Quaternion, q1: &Quaternion) -> Vec3 {
+    let rel = q0.inverse() * q1;
+    let (mut w, mut v) = (rel.w, Vec3::new(rel.i, rel.j, rel.k));
+    if w < 0.0 {
+        w = -w;
+        v = -v;
+    }
+    let sin_half = v.norm();
+    if sin_half < 1e-300 {
+        return Vec3::zeros();
+    }
+    let theta = 2.0 * sin_half.atan2(w);
+    q0.transform_vector(&(v / sin_half * theta))
 }
 
 /// The circular arc from a start pose through a via point to an end pose (CIRC).
@@ -225,6 +255,24 @@ impl CircPath {
     /// The parameter s at which the arc passes the via point, in (0, 1).
     pub fn s_via(&self) -> Real {
         self.via_angle / self.sweep
+    }
+
+    /// The TCP's first and second derivative with respect to s at `s` (m): tangent
+    /// `r·φ·(−sin(φs)·e1 + cos(φs)·e2)` and centripetal `−r·φ²·(cos(φs)·e1 + sin(φs)·e2)`,
+    /// φ the sweep.
+    pub fn linear_rates(&self, s: Real) -> (Vec3, Vec3) {
+        let s = s.clamp(0.0, 1.0);
+        let (sin, cos) = (s * self.sweep).sin_cos();
+        let (r, phi) = (self.radius, self.sweep);
+        (
+            (self.e2 * cos - self.e1 * sin) * (r * phi),
+            (self.e1 * cos + self.e2 * sin) * (-r * phi * phi),
+        )
+    }
+
+    /// The angular velocity per unit s (rad, world axes) of the orientation's slerp.
+    pub fn angular_rate(&self) -> Vec3 {
+        slerp_rate(&self.q_start, &self.q_end)
     }
 
     /// The start pose (s = 0).

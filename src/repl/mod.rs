@@ -234,8 +234,9 @@ impl Repl {
             };
             self.out.error(&format!("{head}{}", render_error(e, text)));
         }
-        if let Some(s) = self.session.status() {
-            if interrupted {
+        // Interrupted or stopped in a motion: show where the robot is now.
+        if interrupted || self.session.failed_motion() {
+            if let Some(s) = self.session.status() {
                 self.out.info(&s);
             }
         }

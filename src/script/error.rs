@@ -27,6 +27,16 @@ pub struct Limits {
     pub max_operations: u64,
 }
 
+/// What the program had when it failed, for suggestions: an unknown variable that is the
+/// name of a taught point or a named configuration was most likely meant as a string.
+#[derive(Debug, Clone, Default)]
+pub struct Hints {
+    /// Taught point names and the robot's named configurations.
+    pub names: Vec<String>,
+    /// The program text (to name the call around an unknown variable).
+    pub source: String,
+}
+
 fn at(origin: &str, pos: Position, message: String) -> ScriptError {
     ScriptError {
         origin: origin.to_string(),
@@ -64,15 +74,62 @@ pub fn from_eval(
     origin: &str,
     engine: &Engine,
     limits: &Limits,
+    hints: &Hints,
 ) -> ScriptError {
     let mut context = Vec::new();
     let (message, pos) = describe(err, origin, engine, limits, &mut context);
+    let message = match innermost(err) {
+        EvalAltResult::ErrorVariableNotFound(name, _) if hints.names.contains(name) => {
+            let call = enclosing_call(&hints.source, pos)
+                .map(|f| format!("{f}(\"{name}\")"))
+                .unwrap_or_else(|| format!("\"{name}\""));
+            format!("{message}: did you mean {call}? ({name} is a taught point or named configuration; names are strings)")
+        }
+        _ => message,
+    };
     let mut message = message;
     for c in context {
         message.push('\n');
         message.push_str(&c);
     }
     at(origin, pos, message)
+}
+
+/// The error at the bottom of a chain of function-call and module errors.
+fn innermost(err: &EvalAltResult) -> &EvalAltResult {
+    match err {
+        EvalAltResult::ErrorInFunctionCall(_, _, inner, _)
+        | EvalAltResult::ErrorInModule(_, inner, _) => innermost(inner),
+        other => other,
+    }
+}
+
+/// The name of the function whose argument list contains `pos` in `source`: `move_lin` for
+/// the `P1` of `move_lin(P1)`.
+fn enclosing_call(source: &str, pos: Position) -> Option<String> {
+    let line = source.lines().nth(pos.line()?.checked_sub(1)?)?;
+    let col = pos.position()?.saturating_sub(1);
+    let before: String = line.chars().take(col).collect();
+    let mut depth = 0usize;
+    let open = before.char_indices().rev().find_map(|(i, c)| {
+        match c {
+            ')' => depth += 1,
+            '(' if depth == 0 => return Some(i),
+            '(' => depth -= 1,
+            _ => {}
+        }
+        None
+    })?;
+    let head = before[..open].trim_end();
+    let name: String = head
+        .chars()
+        .rev()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    (!name.is_empty()).then_some(name)
 }
 
 /// The innermost message and the best position inside `origin`; call and module context
@@ -165,9 +222,13 @@ fn message(err: &EvalAltResult, engine: &Engine, limits: &Limits) -> String {
         }
         EvalAltResult::ErrorTerminated(_, _) => "script stopped: interrupted".to_string(),
         EvalAltResult::ErrorFunctionNotFound(sig, _) => {
-            let mut msg = format!("function not found: {sig}");
+            let mut msg = format!("function not found: {}", tidy_call(sig));
             let available = signatures_named(engine, fn_name(sig));
-            if !available.is_empty() {
+            if available.is_empty() {
+                if let Some(s) = suggest_function(engine, fn_name(sig)) {
+                    msg.push_str(&format!("; did you mean {s}?"));
+                }
+            } else {
                 msg.push_str("\navailable:");
                 for s in available {
                     msg.push_str("\n  ");
@@ -186,6 +247,79 @@ fn message(err: &EvalAltResult, engine: &Engine, limits: &Limits) -> String {
             }
         }
     }
+}
+
+/// Rhai's description of a failed call with the type names scripts know: `move_ln (string)`.
+fn tidy_call(sig: &str) -> String {
+    sig.replace("&str | ImmutableString | String", "string")
+        .replace("i64", "integer")
+        .replace("f64", "float")
+}
+
+/// Other controllers' names for robosim's commands (URScript, KRL, RAPID, the teach pendant).
+const ALIASES: &[(&[&str], &str)] = &[
+    (&["movej", "ptp", "MoveJ", "PTP", "Ptp", "move_j", "moveJ"], "move_ptp"),
+    (&["movel", "lin", "MoveL", "LIN", "Lin", "move_l", "moveL"], "move_lin"),
+    (&["movec", "circ", "MoveC", "CIRC", "Circ", "move_c", "moveC"], "move_circ"),
+    (&["MoveAbsJ", "moveabsj", "PTP_AXIS"], "move_joints"),
+    (&["sleep", "WaitTime", "WAIT_SEC", "wait_sec", "delay"], "wait"),
+    (&["set_tcp", "TOOL_DATA", "set_tool_frame"], "set_tool"),
+    (&["textmsg", "TPWrite", "popup"], "print"),
+];
+
+/// The command meant by an unknown function name: another controller's name for it, else the
+/// nearest registered name (at most two edits away, or one for short names), as `name(...)`.
+pub(crate) fn suggest_function(engine: &Engine, name: &str) -> Option<String> {
+    if let Some((_, ours)) = ALIASES.iter().find(|(names, _)| names.contains(&name)) {
+        return Some(format!("`{ours}` (robosim's name for {name})"));
+    }
+    let known = |all: bool| -> Vec<String> {
+        let mut v: Vec<String> = engine
+            .gen_fn_signatures(all)
+            .iter()
+            .filter_map(|s| s.split('(').next().map(|n| n.trim().to_string()))
+            .filter(|n| !n.is_empty() && !n.contains('$') && n.chars().all(|c| c.is_alphanumeric() || c == '_'))
+            .collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let max = if name.chars().count() <= 4 { 1 } else { 2 };
+    let lower = name.to_lowercase();
+    for all in [false, true] {
+        let best = known(all)
+            .into_iter()
+            .map(|k| (edit_distance(&lower, &k.to_lowercase()), k))
+            .filter(|(d, _)| *d <= max)
+            .min();
+        if let Some((_, k)) = best {
+            return Some(format!("`{k}`"));
+        }
+    }
+    None
+}
+
+/// Levenshtein distance counting an adjacent swap as one edit (optimal string alignment).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for j in 0..=b.len() {
+        d[0][j] = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut v = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                v = v.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = v;
+        }
+    }
+    d[a.len()][b.len()]
 }
 
 /// The function name in Rhai's "name (types)" description of a failed call.
@@ -292,6 +426,26 @@ mod tests {
             ..e
         };
         assert_eq!(e.to_string(), "a.rhai: boom");
+    }
+
+    #[test]
+    fn edit_distance_counts_swaps_as_one() {
+        assert_eq!(edit_distance("move_ln", "move_lin"), 1);
+        assert_eq!(edit_distance("mvoe_lin", "move_lin"), 1);
+        assert_eq!(edit_distance("abc", "xyz"), 3);
+        assert_eq!(edit_distance("", "ab"), 2);
+    }
+
+    #[test]
+    fn the_call_around_a_position_is_found() {
+        let p = |l, c| Position::new(l, c);
+        assert_eq!(enclosing_call("move_lin(P1)", p(1, 10)), Some("move_lin".into()));
+        assert_eq!(
+            enclosing_call("let a = 1;\nmove_ptp(P1, #{ zone: mm(5) })", p(2, 10)),
+            Some("move_ptp".into())
+        );
+        assert_eq!(enclosing_call("try_move(f(x), P2)", p(1, 16)), Some("try_move".into()));
+        assert_eq!(enclosing_call("P1", p(1, 1)), None);
     }
 
     #[test]

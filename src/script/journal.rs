@@ -6,10 +6,9 @@
 //! [`JournalObserver`] on the controller and by the session between lines:
 //!
 //! * every motion (PTP, LIN, CIRC, jogs, moves to points, undo) as the same kind of move to the
-//!   joint values it reached, written with round-trip precision (`{:?}` of `f64`), so a PTP
-//!   replays bit for bit and a LIN or CIRC ends on the inverse kinematics of the same pose
-//!   (≈ 1e-15 rad); a move stopped by an error is written up to where it stopped; a blended
-//!   move is written as an exact stop where the next move took over;
+//!   joint values it reached; a move stopped by an error is written up to where it stopped; a
+//!   blended move is written to its target with its zone (`#{ zone: mm(20) }`), so the replay
+//!   blends the same corner;
 //! * teach / re-teach (with speed, zone and parameters), deleted points, loaded points files;
 //! * tool, base, speed and cycle changes, found by comparing the controller before and after
 //!   each line (written before that line's motions);
@@ -17,6 +16,15 @@
 //!
 //! Each line that did something is preceded by the typed text as a `// >` comment. The
 //! program ends with assertions that the taught points and the final joints were reached.
+//!
+//! **Literals a person would write.** A target that is a taught point (as taught at that
+//! place in the program) or a named configuration of the robot is written by its name
+//! (`move_lin("P1")`); other joint values in degrees and millimetres through `deg()` and
+//! `mm()`, each the shortest decimal that lands within [`LITERAL_TOLERANCE`] (1e-10 rad or m)
+//! of the value the session reached (`deg(15)`, `deg(-88.894512377)`); tool and base frames
+//! as `pose(mm(..), .., ypr(deg(..), ..))` when that is as close, else the exact matrix.
+//! Motions are absolute, so the rounding does not add up: the replay ends within about 1e-10
+//! of the session, well inside the 1e-9 of the program's own final assertions.
 
 use crate::controller::{Controller, CycleObserver, Event, Sample};
 use crate::math::{pose_to_matrix, Pose, Real};
@@ -43,10 +51,12 @@ pub enum Entry {
     Typed(String),
     /// A free comment.
     Note(String),
-    /// `use_robot("name")`, or a comment when the robot comes from `--robot`.
+    /// `use_robot("name")`, or a comment when the robot comes from `--robot`; what the
+    /// writer needs of the robot: which joints are revolute and its named configurations.
     Robot {
         name: String,
         bare: Option<String>,
+        robot: RobotInfo,
     },
     /// A motion to joints `to` (and through `via` for CIRC), from `from`.
     Motion {
@@ -58,6 +68,9 @@ pub enum Entry {
         stopped: Option<String>,
         /// This motion undid an earlier one.
         undo: bool,
+        /// A move with a zone: the radius asked for (m) and the target it blended towards
+        /// (written instead of `to`, so the replay rounds the same corner).
+        zone: Option<(Real, Vec<Real>)>,
     },
     Teach {
         name: String,
@@ -66,8 +79,12 @@ pub enum Entry {
         params: BTreeMap<String, toml::Value>,
     },
     Delete(String),
-    /// Points replaced by a points file's text (written next to the program).
-    LoadPoints(String),
+    /// Points replaced by a points file's text (written next to the program), and their
+    /// names and joints.
+    LoadPoints {
+        text: String,
+        points: Vec<(String, Vec<Real>)>,
+    },
     Tool(Pose),
     Base(Pose),
     Override(Real),
@@ -85,6 +102,9 @@ pub type UndoStep = (Vec<Real>, Vec<Real>);
 struct Open {
     command: &'static str,
     from: Vec<Real>,
+    /// The planned target joints and the zone asked for.
+    target: Vec<Real>,
+    zone: Option<Real>,
     /// Joints of every cycle (CIRC only: its via point is the middle one).
     cycles: Vec<Vec<Real>>,
 }
@@ -104,6 +124,10 @@ pub struct Journal {
     pub motions: usize,
     /// Teach events seen so far.
     pub teaches: usize,
+    /// Motion errors seen so far.
+    pub errors: usize,
+    /// Motions started so far (also those that found the robot at their target).
+    pub started: usize,
 }
 
 impl Journal {
@@ -145,6 +169,15 @@ impl Journal {
         if to == open.from && stopped.is_none() {
             return; // Already there: nothing moved.
         }
+        // A zone move that left its path before the target blended into the next move: it
+        // is written to its target with the zone. One that stopped at its target (the next
+        // input's status line completed it, or the blend was not possible) is an exact stop.
+        let zone = match (open.zone, &stopped) {
+            (Some(z), None) if open.target.len() == to.len() && open.target != to => {
+                Some((z, open.target.clone()))
+            }
+            _ => None,
+        };
         self.motions += 1;
         let via = (kind == MotionKind::Circ)
             .then(|| open.cycles.get(open.cycles.len() / 2).cloned())
@@ -177,6 +210,7 @@ impl Journal {
                 to,
                 stopped,
                 undo: true,
+                zone,
             });
             return;
         }
@@ -188,6 +222,7 @@ impl Journal {
             to,
             stopped,
             undo: false,
+            zone,
         });
     }
 }
@@ -217,11 +252,19 @@ impl CycleObserver for JournalObserver {
             return;
         };
         match event {
-            Event::MoveStarted { command, .. } => {
+            Event::MoveStarted {
+                command,
+                target,
+                zone,
+                ..
+            } => {
+                j.started += 1;
                 let from = j.q.clone();
                 j.open.push_back(Open {
                     command,
                     from,
+                    target: target.clone(),
+                    zone: *zone,
                     cycles: Vec::new(),
                 });
             }
@@ -237,6 +280,7 @@ impl CycleObserver for JournalObserver {
                 }
             }
             Event::Error { message, .. } => {
+                j.errors += 1;
                 if let Some(o) = j.open.pop_back() {
                     j.finish_motion(o, Some(message.clone()));
                 }
@@ -330,6 +374,163 @@ pub struct FinalState {
     pub joints: Vec<Real>,
 }
 
+/// How far a literal the program writes may land from the value the session reached
+/// (rad for angles, m for lengths): see the module doc.
+pub const LITERAL_TOLERANCE: Real = 1e-10;
+
+/// The shortest decimal text of `x` (0 to 15 decimals) whose value, passed through
+/// `convert`, lands within `tol` of `target`; `None` if none does.
+fn shortest(x: Real, target: Real, convert: impl Fn(Real) -> Real, tol: Real) -> Option<String> {
+    if !x.is_finite() {
+        return None;
+    }
+    for d in 0..=15 {
+        let s = format!("{x:.d$}");
+        let v: Real = s.parse().ok()?;
+        if (convert(v) - target).abs() <= tol {
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                s
+            };
+            return Some(if s == "-0" { "0".to_string() } else { s });
+        }
+    }
+    None
+}
+
+/// `deg(15)`: an angle (rad) in degrees, as short as [`LITERAL_TOLERANCE`] allows.
+pub fn deg_literal(rad: Real) -> String {
+    match shortest(rad.to_degrees(), rad, Real::to_radians, LITERAL_TOLERANCE) {
+        Some(s) => format!("deg({s})"),
+        None => float(rad),
+    }
+}
+
+/// `mm(12.5)`: a length (m) in millimetres, as short as [`LITERAL_TOLERANCE`] allows.
+pub fn mm_literal(m: Real) -> String {
+    match shortest(m * 1000.0, m, |v| v / 1000.0, LITERAL_TOLERANCE) {
+        Some(s) => format!("mm({s})"),
+        None => float(m),
+    }
+}
+
+/// A plain number (seconds, fractions, percent) as short as 1e-12 allows, read as a float.
+fn plain(x: Real) -> String {
+    match shortest(x, x, |v| v, 1e-12) {
+        Some(s) if s.contains('.') => s,
+        Some(s) => format!("{s}.0"),
+        None => float(x),
+    }
+}
+
+/// What the writer knows of the session's robot.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RobotInfo {
+    /// Per joint: revolute (degrees) or prismatic (millimetres).
+    pub revolute: Vec<bool>,
+    /// The robot file's named configurations (SI).
+    pub configurations: Vec<(String, Vec<Real>)>,
+    /// The joints the session's robot started at, and the robot's default configuration
+    /// (where `robosim run` starts it).
+    pub start: Vec<Real>,
+    pub default: Vec<Real>,
+}
+
+impl RobotInfo {
+    pub fn of(c: &Controller) -> RobotInfo {
+        let m = c.model();
+        RobotInfo {
+            revolute: m.joints.iter().map(|j| j.motion.is_revolute()).collect(),
+            configurations: m.configurations.clone(),
+            start: c.joints().to_vec(),
+            default: m.default_configuration(),
+        }
+    }
+}
+
+fn close(a: &[Real], b: &[Real]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= LITERAL_TOLERANCE)
+}
+
+/// The writer's view of the program so far: the robot, its taught points, its joints.
+#[derive(Default)]
+struct Writer {
+    robot: RobotInfo,
+    points: Vec<(String, Vec<Real>)>,
+    joints: Vec<Real>,
+}
+
+impl Writer {
+    /// Joint values as `[deg(..), mm(..)]` (plain floats if the joint kinds are unknown).
+    fn joints_literal(&self, q: &[Real]) -> String {
+        if self.robot.revolute.len() != q.len() {
+            return float_list(q);
+        }
+        let parts: Vec<String> = q
+            .iter()
+            .zip(&self.robot.revolute)
+            .map(|(v, rev)| if *rev { deg_literal(*v) } else { mm_literal(*v) })
+            .collect();
+        format!("[{}]", parts.join(", "))
+    }
+
+    /// A target: a taught point's name, else a named configuration's (unless a taught point
+    /// of that name shadows it), else the joint values.
+    fn target(&self, q: &[Real]) -> String {
+        if let Some((name, _)) = self.points.iter().rev().find(|(_, p)| close(p, q)) {
+            return string_literal(name);
+        }
+        let shadowed = |n: &str| self.points.iter().any(|(p, _)| p == n);
+        if let Some((name, _)) = self
+            .robot
+            .configurations
+            .iter()
+            .find(|(n, c)| close(c, q) && !shadowed(n))
+        {
+            return string_literal(name);
+        }
+        self.joints_literal(q)
+    }
+
+    fn teach(&mut self, name: &str) {
+        let q = self.joints.clone();
+        match self.points.iter_mut().find(|(n, _)| n == name) {
+            Some(p) => p.1 = q,
+            None => self.points.push((name.to_string(), q)),
+        }
+    }
+}
+
+/// A pose as `pose(mm(x), mm(y), mm(z), ypr(deg(a), deg(b), deg(c)))` when those literals
+/// rebuild it within [`LITERAL_TOLERANCE`] (every matrix entry), else the exact matrix.
+fn readable_pose(p: &Pose) -> String {
+    let t = p.translation.vector;
+    let [a, b, c] = crate::math::ypr_from_rotation(&p.rotation);
+    let num = |lit: &str, f: &str| -> Option<Real> {
+        lit.strip_prefix(f)?.strip_suffix(')')?.parse().ok()
+    };
+    let (xs, ys, zs) = (mm_literal(t.x), mm_literal(t.y), mm_literal(t.z));
+    let (as_, bs, cs) = (deg_literal(a), deg_literal(b), deg_literal(c));
+    let rebuilt = (|| {
+        let m = |s: &str| num(s, "mm(").map(|v| v / 1000.0);
+        let d = |s: &str| num(s, "deg(").map(Real::to_radians);
+        let r = crate::math::rotation_from_ypr(d(&as_)?, d(&bs)?, d(&cs)?);
+        Some(crate::math::pose_from_parts(r, crate::math::Vec3::new(m(&xs)?, m(&ys)?, m(&zs)?)))
+    })();
+    let same = rebuilt.is_some_and(|q| {
+        (pose_to_matrix(&q) - pose_to_matrix(p)).abs().max() <= LITERAL_TOLERANCE
+    });
+    if !same {
+        return pose_literal(p);
+    }
+    if [&as_, &bs, &cs].iter().all(|s| s.as_str() == "deg(0)") {
+        format!("pose({xs}, {ys}, {zs})")
+    } else {
+        format!("pose({xs}, {ys}, {zs}, ypr({as_}, {bs}, {cs}))")
+    }
+}
+
 /// The program text of `entries`; `stem` names the points files written beside it (returned
 /// as (file name, text) pairs for [`Entry::LoadPoints`]).
 pub fn program(
@@ -339,17 +540,18 @@ pub fn program(
 ) -> (String, Vec<(String, String)>) {
     let mut out = String::new();
     let mut files = Vec::new();
+    let mut w = Writer::default();
     let _ = writeln!(
         out,
         "// Teach-in program written by `robosim repl` (:save). Run it with `robosim run {stem}.rhai`."
     );
     let _ = writeln!(
         out,
-        "// Motions are written as the joint values they reached (rad; m for prismatic joints,"
+        "// Targets are taught points by name or joint values in degrees (mm for prismatic joints);"
     );
     let _ = writeln!(
         out,
-        "// with round-trip precision); `// >` lines are the commands typed in the session."
+        "// `// >` lines are the commands typed in the session."
     );
     for e in entries {
         match e {
@@ -362,23 +564,38 @@ pub fn program(
             Entry::Note(text) => {
                 let _ = writeln!(out, "// {text}");
             }
-            Entry::Robot { name, bare } => match bare {
-                Some(b) => {
-                    let _ = writeln!(out, "use_robot({});", string_literal(b));
+            Entry::Robot { name, bare, robot } => {
+                match bare {
+                    Some(b) => {
+                        let _ = writeln!(out, "use_robot({});", string_literal(b));
+                    }
+                    None => {
+                        let _ = writeln!(
+                            out,
+                            "// robot {name}: run with --robot FILE (the robot file of the session)"
+                        );
+                    }
                 }
-                None => {
+                w = Writer {
+                    robot: robot.clone(),
+                    points: Vec::new(),
+                    joints: robot.start.clone(),
+                };
+                if !close(&robot.start, &robot.default) {
                     let _ = writeln!(
                         out,
-                        "// robot {name}: run with --robot FILE (the robot file of the session)"
+                        "move_ptp({});   // where the session started: not the default configuration, which is singular",
+                        w.target(&robot.start)
                     );
                 }
-            },
+            }
             Entry::Motion {
                 kind,
                 via,
                 to,
                 stopped,
                 undo,
+                zone,
                 ..
             } => {
                 if *undo {
@@ -388,16 +605,21 @@ pub fn program(
                     let first = why.lines().next().unwrap_or("");
                     let _ = writeln!(out, "// stopped early in the session: {first}");
                 }
+                let (target, opts) = match zone {
+                    Some((z, corner)) => (w.target(corner), format!(", #{{ zone: {} }}", mm_literal(*z))),
+                    None => (w.target(to), String::new()),
+                };
                 let line = match (kind, via) {
-                    (MotionKind::Ptp, _) => format!("move_ptp({});", float_list(to)),
+                    (MotionKind::Ptp, _) => format!("move_ptp({target}{opts});"),
                     (MotionKind::Circ, Some(v)) => {
-                        format!("move_circ({}, {});", float_list(v), float_list(to))
+                        format!("move_circ({}, {target}{opts});", w.joints_literal(v))
                     }
                     (MotionKind::Lin, _) | (MotionKind::Circ, None) => {
-                        format!("move_lin({});", float_list(to))
+                        format!("move_lin({target}{opts});")
                     }
                 };
                 let _ = writeln!(out, "{line}");
+                w.joints = to.clone();
             }
             Entry::Teach {
                 name,
@@ -407,10 +629,10 @@ pub fn program(
             } => {
                 let mut extra = Vec::new();
                 if let Some(s) = speed {
-                    extra.push(format!("speed: {}", float(*s)));
+                    extra.push(format!("speed: {}", plain(*s)));
                 }
                 if let Some(z) = zone {
-                    extra.push(format!("zone: {}", float(*z)));
+                    extra.push(format!("zone: {}", mm_literal(*z)));
                 }
                 if !params.is_empty() {
                     let t: toml::map::Map<String, toml::Value> =
@@ -427,35 +649,38 @@ pub fn program(
                         extra.join(", ")
                     );
                 }
+                w.teach(name);
             }
             Entry::Delete(name) => {
                 let _ = writeln!(out, "delete_point({});", string_literal(name));
+                w.points.retain(|(n, _)| n != name);
             }
-            Entry::LoadPoints(text) => {
+            Entry::LoadPoints { text, points } => {
                 let file = format!("{stem}.points{}.toml", files.len() + 1);
                 let _ = writeln!(out, "load_points({});", string_literal(&file));
                 files.push((file, text.clone()));
+                w.points.clone_from(points);
             }
             Entry::Tool(p) => {
-                let _ = writeln!(out, "set_tool({});", pose_literal(p));
+                let _ = writeln!(out, "set_tool({});", readable_pose(p));
             }
             Entry::Base(p) => {
-                let _ = writeln!(out, "set_base({});", pose_literal(p));
+                let _ = writeln!(out, "set_base({});", readable_pose(p));
             }
             Entry::Override(p) => {
-                let _ = writeln!(out, "speed({});", float(*p));
+                let _ = writeln!(out, "speed({});", plain(*p));
             }
             Entry::PtpSpeed(f) => {
-                let _ = writeln!(out, "ptp_speed({});", float(*f));
+                let _ = writeln!(out, "ptp_speed({});", plain(*f));
             }
             Entry::LinSpeed(v, a) => {
-                let _ = writeln!(out, "lin_speed({}, {});", float(*v), float(*a));
+                let _ = writeln!(out, "lin_speed({}, {});", plain(*v), plain(*a));
             }
             Entry::Cycle(dt) => {
-                let _ = writeln!(out, "set_cycle({});", float(*dt));
+                let _ = writeln!(out, "set_cycle({});", plain(*dt));
             }
             Entry::Wait(s) => {
-                let _ = writeln!(out, "wait({});", float(*s));
+                let _ = writeln!(out, "wait({});", plain(*s));
             }
         }
     }
@@ -470,7 +695,7 @@ pub fn program(
                 out,
                 "assert_near(point({}).joints, {}, 1e-9, {});",
                 string_literal(name),
-                float_list(q),
+                w.joints_literal(q),
                 string_literal(&format!("taught point {name}"))
             );
         }
@@ -478,7 +703,7 @@ pub fn program(
             let _ = writeln!(
                 out,
                 "assert_near(joints(), {}, 1e-9, \"final joints\");",
-                float_list(&end.joints)
+                w.joints_literal(&end.joints)
             );
         }
     }
@@ -542,6 +767,8 @@ mod tests {
             description: String::new(),
             time: 0.0,
             origin: None,
+            target: Vec::new(),
+            zone: None,
         }
     }
 
@@ -638,39 +865,112 @@ mod tests {
 
     #[test]
     fn the_program_reads_as_commented_rhai() {
+        let robot = RobotInfo {
+            revolute: vec![true, false],
+            configurations: vec![("home".into(), vec![0.0, 0.1])],
+            start: vec![0.0, 0.1],
+            default: vec![0.0, 0.1],
+        };
         let entries = vec![
             Entry::Robot {
-                name: "ur5".into(),
-                bare: Some("ur5".into()),
+                name: "arm".into(),
+                bare: Some("arm".into()),
+                robot,
             },
             Entry::Typed("jog_joint(1, deg(10))".into()),
             Entry::Motion {
                 kind: MotionKind::Ptp,
-                from: vec![0.0],
+                from: vec![0.0, 0.1],
                 via: None,
-                to: vec![0.17453292519943295],
+                // deg(10) = 10·π/180 exactly as the script computes it; 0.1 m = mm(100).
+                to: vec![10f64.to_radians(), 0.1],
                 stopped: None,
                 undo: false,
+                zone: None,
             },
             Entry::Teach {
                 name: "P1".into(),
                 speed: Some(0.5),
-                zone: None,
+                zone: Some(0.02),
                 params: BTreeMap::from([("gripper".to_string(), toml::Value::from("open"))]),
             },
-            Entry::LoadPoints("robot = \"ur5\"".into()),
+            Entry::Motion {
+                kind: MotionKind::Lin,
+                from: vec![10f64.to_radians(), 0.1],
+                via: None,
+                to: vec![0.0, 0.1],
+                stopped: None,
+                undo: false,
+                zone: None,
+            },
+            Entry::Motion {
+                kind: MotionKind::Ptp,
+                from: vec![0.0, 0.1],
+                via: None,
+                to: vec![0.1, 0.1],
+                stopped: None,
+                undo: false,
+                // Blended towards P1 with a 20 mm zone.
+                zone: Some((0.02, vec![10f64.to_radians(), 0.1])),
+            },
+            Entry::LoadPoints {
+                text: "robot = \"arm\"".into(),
+                points: vec![],
+            },
         ];
         let (text, files) = program(&entries, "prog", None);
-        assert!(text.contains("use_robot(\"ur5\");\n"));
-        assert!(text.contains("// > jog_joint(1, deg(10))\nmove_ptp([0.17453292519943295]);\n"));
-        assert!(text.contains("teach(\"P1\", #{speed: 0.5, params: #{\"gripper\": \"open\"}});"));
+        assert!(text.contains("use_robot(\"arm\");\n"), "{text}");
+        assert!(
+            text.contains("// > jog_joint(1, deg(10))\nmove_ptp([deg(10), mm(100)]);\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("teach(\"P1\", #{speed: 0.5, zone: mm(20), params: #{\"gripper\": \"open\"}});"),
+            "{text}"
+        );
+        // Back to the named configuration, then the blended move to the taught point.
+        assert!(text.contains("move_lin(\"home\");\n"), "{text}");
+        assert!(text.contains("move_ptp(\"P1\", #{ zone: mm(20) });\n"), "{text}");
         assert!(text.contains("load_points(\"prog.points1.toml\");"));
         assert_eq!(
             files,
             vec![(
                 "prog.points1.toml".to_string(),
-                "robot = \"ur5\"".to_string()
+                "robot = \"arm\"".to_string()
             )]
+        );
+    }
+
+    #[test]
+    fn literals_are_the_shortest_that_land_within_the_tolerance() {
+        assert_eq!(deg_literal(15f64.to_radians()), "deg(15)");
+        assert_eq!(deg_literal(-(90f64.to_radians())), "deg(-90)");
+        assert_eq!(deg_literal(0.0), "deg(0)");
+        assert_eq!(mm_literal(0.02), "mm(20)");
+        assert_eq!(mm_literal(-0.0125), "mm(-12.5)");
+        // A value from a computation: a few decimals more, within 1e-10 rad of it.
+        let x = -1.551_468_372_339_417_f64;
+        let lit = deg_literal(x);
+        let d: f64 = lit[4..lit.len() - 1].parse().unwrap();
+        assert!((d.to_radians() - x).abs() <= LITERAL_TOLERANCE, "{lit}");
+        assert!(lit.len() < "deg(-88.8925706364917)".len(), "{lit}");
+        assert_eq!(plain(0.30000000000000004), "0.3");
+        assert_eq!(plain(50.0), "50.0");
+        assert_eq!(
+            readable_pose(&crate::math::translation(0.0, 0.0, 0.15)),
+            "pose(mm(0), mm(0), mm(150))"
+        );
+        let p = crate::math::pose_from_parts(
+            crate::math::rotation_from_ypr(
+                30f64.to_radians(),
+                20f64.to_radians(),
+                10f64.to_radians(),
+            ),
+            crate::math::Vec3::new(0.1, 0.0, 0.0),
+        );
+        assert_eq!(
+            readable_pose(&p),
+            "pose(mm(100), mm(0), mm(0), ypr(deg(30), deg(20), deg(10)))"
         );
     }
 }

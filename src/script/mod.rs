@@ -22,6 +22,7 @@ mod sandbox;
 pub mod session;
 
 pub use error::ScriptError;
+pub use sandbox::RobotFiles;
 pub use session::{LineOutcome, Session};
 
 use crate::log::{Level, RecordRate, Recorder, RecorderOptions};
@@ -142,6 +143,15 @@ fn run(
         column: None,
         message,
     };
+    // The --robot file is checked before the program starts, not at its first motion.
+    if let Some(robot) = &opts.robot {
+        crate::model::load_robot(robot).map_err(|e| ScriptError {
+            origin: "--robot".to_string(),
+            line: None,
+            column: None,
+            message: e.to_string(),
+        })?;
+    }
     let recorder = match &opts.log {
         Some(path) => Some(
             Recorder::create(
@@ -173,9 +183,10 @@ fn run(
         .and_then(|mut ast| {
             ast.set_source(origin);
             let mut scope = Scope::new();
-            engine
-                .run_ast_with_scope(&mut scope, &ast)
-                .map_err(|e| error::from_eval(&e, origin, &engine, &limits))
+            engine.run_ast_with_scope(&mut scope, &ast).map_err(|e| {
+                let hints = bindings::hints(&cell, source);
+                error::from_eval(&e, origin, &engine, &limits, &hints)
+            })
         });
     match result {
         Ok(_) => {
@@ -232,6 +243,17 @@ fn build_engine(
     let cell = bindings::register_all(&mut engine, Rc::new(files), import_dir);
     let journal = journal::Journal::new();
     bindings::register_teach(&mut engine, &cell, journal.clone());
+    // Warnings: `warning: ...` lines of the program's output, and the recording's log.
+    let slot = cell.borrow().log.clone();
+    let sink = print.clone();
+    cell.borrow_mut().warn = Rc::new(move |s: &str| {
+        sink(&format!("warning: {s}"));
+        if let Ok(mut g) = slot.try_borrow_mut() {
+            if let Some(c) = g.as_mut() {
+                c.message(Level::Warning, "script", s, "", 0);
+            }
+        }
+    });
     // Printed lines also go to the recording in progress, if any.
     let slot = cell.borrow().log.clone();
     let sink = print.clone();

@@ -23,6 +23,9 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::atomic::Ordering;
 
+/// Error messages of motion commands start with one of these.
+const MOTION_COMMANDS: [&str; 3] = ["move_", "jog_", "undo"];
+
 /// Name of typed input in error messages.
 pub const INPUT_ORIGIN: &str = "input";
 
@@ -32,7 +35,8 @@ pub struct LineOutcome {
     /// The value of the input, for display (`None` for `()`, and for inputs that moved or
     /// taught: those show the status line instead of their move report).
     pub value: Option<String>,
-    /// The robot moved.
+    /// A motion command ran (the robot moved, or was already at the target): the REPL shows
+    /// the status line.
     pub moved: bool,
     /// Points taught by the input: (name, was already taught before).
     pub taught: Vec<(String, bool)>,
@@ -66,6 +70,8 @@ pub struct Session {
     settings: Option<Settings>,
     /// The points text at the last save or load (what Ctrl-D compares against).
     saved_points: String,
+    /// The last input failed in a motion ([`Session::failed_motion`]).
+    failed_motion: bool,
 }
 
 impl Session {
@@ -96,6 +102,9 @@ impl Session {
                 g.start_log(rec).map_err(|e| plain(e.to_string()))?;
             }
         }
+        // A teach session starts its robot where a first jog works: the robot file's `home`
+        // unless it is singular (see `regular_start`).
+        cell.borrow_mut().regular_start = true;
         if opts.robot.is_some() {
             teach::ensure_controller(&cell).map_err(|e| plain(e.to_string()))?;
         }
@@ -113,6 +122,7 @@ impl Session {
             known_points: Vec::new(),
             settings: None,
             saved_points: String::new(),
+            failed_motion: false,
         };
         s.observe();
         Ok(s)
@@ -122,16 +132,16 @@ impl Session {
     pub fn eval(&mut self, src: &str) -> Result<LineOutcome, ScriptError> {
         interrupt_flag().store(false, Ordering::Relaxed);
         let start = self.journal.borrow().entries.len();
-        let (motions, teaches) = {
+        let (motions, teaches, errors, started) = {
             let j = self.journal.borrow();
-            (j.motions, j.teaches)
+            (j.motions, j.teaches, j.errors, j.started)
         };
         let before = self.known_points.clone();
         let result = self.run(src);
         let controller_replaced = self.observe();
         self.after_input(src, start, controller_replaced, result.is_ok());
         let j = self.journal.borrow();
-        let moved = j.motions > motions;
+        let moved = j.motions > motions || j.started > started;
         let mut seen = before;
         let mut taught: Vec<(String, bool)> = Vec::new();
         for e in &j.entries[start.min(j.entries.len())..] {
@@ -141,7 +151,12 @@ impl Session {
             }
         }
         let did = moved || j.teaches > teaches;
+        let motion_error = j.errors > errors;
         drop(j);
+        self.failed_motion = match &result {
+            Ok(_) => false,
+            Err(e) => moved || motion_error || MOTION_COMMANDS.iter().any(|c| e.message.starts_with(c)),
+        };
         let value = result?;
         Ok(LineOutcome {
             value: if did { None } else { value },
@@ -162,7 +177,10 @@ impl Session {
         let value = self
             .engine
             .eval_ast_with_scope::<Dynamic>(&mut self.scope, &combined)
-            .map_err(|e| error::from_eval(&e, INPUT_ORIGIN, &self.engine, &self.limits))?;
+            .map_err(|e| {
+                let hints = bindings::hints(&self.cell, src);
+                error::from_eval(&e, INPUT_ORIGIN, &self.engine, &self.limits, &hints)
+            })?;
         Ok(self.display(value))
     }
 
@@ -182,6 +200,10 @@ impl Session {
             {
                 return None;
             }
+            // where(): degrees and millimetres like the status line (the map keeps radians).
+            if let Some(line) = self.where_line(&m) {
+                return Some(line);
+            }
         }
         let mut scope = Scope::new();
         scope.push_dynamic("__value", v.clone());
@@ -189,6 +211,27 @@ impl Session {
             .eval_with_scope::<String>(&mut scope, "`${__value}`")
             .ok()
             .or_else(|| Some(v.to_string()))
+    }
+
+    /// The map `where()` returns, as a line for people; `None` for other maps.
+    fn where_line(&self, m: &rhai::Map) -> Option<String> {
+        if m.len() != 4 {
+            return None;
+        }
+        let q = m.get("joints")?.read_lock::<rhai::Array>()?.clone();
+        let q: Vec<Real> = q.iter().map(|v| v.as_float().ok()).collect::<Option<_>>()?;
+        let tcp = *m.get("tcp")?.read_lock::<Pose>()?;
+        let config = m.get("config")?.clone().into_string().ok()?;
+        let time = m.get("time")?.as_float().ok()?;
+        let g = self.cell.try_borrow().ok()?;
+        let c = g.controller.as_ref()?;
+        (c.model().dof() == q.len()).then(|| teach::state_line(c, &q, &tcp, &config, time))
+    }
+
+    /// Whether the last input failed in (or at the start of) a motion: the REPL then shows
+    /// where the robot is.
+    pub fn failed_motion(&self) -> bool {
+        self.failed_motion
     }
 
     /// Puts a journal observer on the current controller if it has none (a new robot);
@@ -212,7 +255,11 @@ impl Session {
         self.token = Some(token);
         let mut j = self.journal.borrow_mut();
         j.watch(c);
-        j.entries.push(Entry::Robot { name, bare });
+        j.entries.push(Entry::Robot {
+            name,
+            bare,
+            robot: journal::RobotInfo::of(c),
+        });
         self.known_points = c.points().iter().map(|p| p.name.clone()).collect();
         self.saved_points = c.points_text();
         self.settings = Some(settings_of(c));
@@ -296,7 +343,7 @@ impl Session {
         }
         let appeared = names.iter().any(|n| !expected.contains(n));
         if appeared || (ok && src.contains("load_points")) {
-            j.entries.push(Entry::LoadPoints(c.points_text()));
+            j.entries.push(load_entry(c));
         } else {
             for n in expected.iter().filter(|n| !names.contains(n)) {
                 j.entries.push(Entry::Delete(n.clone()));
@@ -421,7 +468,7 @@ impl Session {
         let mut j = self.journal.borrow_mut();
         j.entries
             .push(Entry::Typed(format!("load points file {}", path.display())));
-        j.entries.push(Entry::LoadPoints(c.points_text()));
+        j.entries.push(load_entry(c));
         Ok(n)
     }
 
@@ -534,6 +581,18 @@ impl Session {
         v.sort();
         v.dedup_by(|a, b| a.0 == b.0);
         v
+    }
+}
+
+/// The journal entry of points just loaded: the file's text and the points.
+fn load_entry(c: &crate::controller::Controller) -> Entry {
+    Entry::LoadPoints {
+        text: c.points_text(),
+        points: c
+            .points()
+            .iter()
+            .map(|p| (p.name.clone(), p.joints.clone()))
+            .collect(),
     }
 }
 

@@ -117,13 +117,13 @@ impl Structure {
 /// Why an analytic IK has no solution.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IkError {
-    #[error("target is {:.1} mm beyond the reach of {robot} (max {:.2} m)", .distance * 1e3, .reach)]
+    #[error("target is {:.1} mm beyond the reach of {robot} (max {:.1} mm)", .distance * 1e3, .reach * 1e3)]
     BeyondReach {
         robot: String,
         distance: Real,
         reach: Real,
     },
-    #[error("target is {:.1} mm inside the inner boundary of the workspace of {robot} (min {:.2} m)", .distance * 1e3, .min)]
+    #[error("target is {:.1} mm inside the inner boundary of the workspace of {robot} (min {:.1} mm)", .distance * 1e3, .min * 1e3)]
     InsideInnerBoundary {
         robot: String,
         distance: Real,

@@ -36,6 +36,11 @@ pub struct Cell {
     pub log_rate: RecordRate,
     /// The program's name, for the recording's metadata.
     pub origin: String,
+    /// Where warnings go (see [`super::advice`]).
+    pub warn: super::advice::Warn,
+    /// New controllers start in a regular configuration instead of the robot file's default
+    /// ([`crate::kinematics::singularity::regular_start`]): set by the REPL.
+    pub regular_start: bool,
 }
 
 pub type SharedCell = Rc<RefCell<Cell>>;
@@ -51,6 +56,8 @@ impl Cell {
             robot_file: String::new(),
             log_rate: RecordRate::default(),
             origin: String::new(),
+            warn: Rc::new(|_| {}),
+            regular_start: false,
         }))
     }
 
@@ -72,6 +79,13 @@ impl Cell {
         robot_file: &std::path::Path,
     ) -> Fallible<()> {
         let mut c = Controller::new(model);
+        if self.regular_start {
+            let (_, q) = crate::kinematics::singularity::regular_start(
+                c.model(),
+                crate::controller::SINGULARITY_WARNING,
+            );
+            lift(c.place_at(&q))?;
+        }
         if let Some(scene) = &self.files.scene {
             let world = lift(crate::world::load_scene(scene))?;
             lift(c.set_world(Some(world)))?;
@@ -389,8 +403,13 @@ macro_rules! with_controller {
         let mut guard = $cell
             .try_borrow_mut()
             .map_err(|_| $crate::script::bindings::fail("controller busy"))?;
-        let $c = guard.controller()?;
-        $body
+        let result = (|| -> $crate::script::bindings::Fallible<_> {
+            let $c = guard.controller()?;
+            $body
+        })();
+        // The controller's notes (implausible values, a tool without shapes) as warnings.
+        $crate::script::bindings::advice::tell(&mut guard);
+        result
     }};
 }
 pub(crate) use with_controller;

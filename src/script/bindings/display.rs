@@ -25,6 +25,16 @@ pub fn fixed(x: Real, decimals: usize) -> String {
     }
 }
 
+/// An angle in degrees with `decimals` fixed decimals, ±180 written as 180 (the two are the
+/// same angle; which sign rounding noise gives is meaningless).
+pub fn fixed_angle(deg: Real, decimals: usize) -> String {
+    let s = fixed(deg, decimals);
+    match s.strip_prefix('-') {
+        Some(rest) if rest == fixed(180.0, decimals) => rest.to_string(),
+        _ => s,
+    }
+}
+
 /// `x` rounded to 6 decimals with trailing zeros removed (`0.3`, `0`, `-1.25`).
 pub fn short(x: Real) -> String {
     if !x.is_finite() {
@@ -71,9 +81,9 @@ fn degrees(r: &Rotation, d: Detail) -> String {
     match d {
         Detail::Short => format!(
             "{}°, {}°, {}°",
-            fixed(a[0], 3),
-            fixed(a[1], 3),
-            fixed(a[2], 3)
+            fixed_angle(a[0], 3),
+            fixed_angle(a[1], 3),
+            fixed_angle(a[2], 3)
         ),
         Detail::Full => format!(
             "{}°, {}°, {}°",
@@ -163,6 +173,8 @@ mod tests {
         assert_eq!(short(-0.0000001), "0");
         assert_eq!(short(2.0), "2");
         assert_eq!(fixed(-0.0000001, 3), "0.000");
+        assert_eq!(fixed_angle(-179.99999, 1), "180.0");
+        assert_eq!(fixed_angle(-179.9, 1), "-179.9");
     }
 
     #[test]

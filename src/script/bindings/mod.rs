@@ -5,14 +5,17 @@
 //! not convert integer literals to `f64` by itself), so `pose(1, 2, 3)` and `deg(90)` work.
 //! Lengths are metres and angles radians inside; `deg()` and `mm()` convert.
 
+pub(crate) mod advice;
 mod assert;
 mod controller;
 mod display;
+mod format;
 mod frames;
 mod ik;
 mod math;
 mod robot;
 pub(crate) mod teach;
+mod traj;
 mod units;
 mod world;
 
@@ -59,9 +62,12 @@ pub fn register_all(
     let cell = controller::Cell::new(files, program_dir);
     controller::register(engine, cell.clone());
     world::register(engine, cell.clone());
+    advice::register(engine, cell.clone());
     ik::register(engine);
     assert::register(engine);
     display::register(engine);
+    format::register(engine);
+    traj::register(engine);
     cell
 }
 
@@ -73,6 +79,28 @@ pub fn register_teach(
     journal: crate::script::journal::SharedJournal,
 ) {
     teach::register(engine, cell.clone(), journal);
+}
+
+/// What error messages may suggest: the taught points and named configurations now, and
+/// the program text.
+pub fn hints(cell: &SharedCell, source: &str) -> crate::script::error::Hints {
+    let names = cell
+        .try_borrow()
+        .ok()
+        .and_then(|g| {
+            g.controller.as_ref().map(|c| {
+                c.points()
+                    .iter()
+                    .map(|p| p.name.clone())
+                    .chain(c.model().configurations.iter().map(|(n, _)| n.clone()))
+                    .collect()
+            })
+        })
+        .unwrap_or_default();
+    crate::script::error::Hints {
+        names,
+        source: source.to_string(),
+    }
 }
 
 /// Completes the program's last (blended) move and reports what the controller did.

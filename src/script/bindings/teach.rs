@@ -7,6 +7,8 @@
 //! Joints are numbered from 1 like a pendant's axes A1…A6, or named (`"shoulder_pan"`).
 
 use super::controller::{with_controller, SharedCell};
+use super::advice::jog_warning;
+use super::display::{fixed, fixed_angle};
 use super::{fail, lift, num, Fallible};
 use crate::controller::{Controller, MoveOptions, RelFrame, Target};
 use crate::math::{pose_from_parts, rot_axis, ypr_from_rotation, Axis, Pose, Real, Rotation};
@@ -91,7 +93,7 @@ fn jog_cartesian(
     d: Real,
     frame: JogFrame,
     rotate: bool,
-) -> Fallible<crate::controller::MoveReport> {
+) -> Result<crate::controller::MoveReport, crate::controller::ControllerError> {
     let mut v = crate::math::Vec3::zeros();
     v[axis.index()] = 1.0;
     let r_base = c.base().rotation;
@@ -120,7 +122,7 @@ fn jog_cartesian(
             RelFrame::Base,
         ),
     };
-    lift(c.move_lin_rel(&offset, rel, &MoveOptions::default()))
+    c.move_lin_rel(&offset, rel, &MoveOptions::default())
 }
 
 fn fmt_joints(c: &Controller, q: &[Real]) -> String {
@@ -131,9 +133,9 @@ fn fmt_joints(c: &Controller, q: &[Real]) -> String {
         .zip(q)
         .map(|(j, v)| {
             if j.motion.is_revolute() {
-                format!("{:.2}", v.to_degrees())
+                fixed(v.to_degrees(), 2)
             } else {
-                format!("{:.2} mm", v * 1e3)
+                format!("{} mm", fixed(v * 1e3, 2))
             }
         })
         .collect();
@@ -142,10 +144,12 @@ fn fmt_joints(c: &Controller, q: &[Real]) -> String {
 
 fn fmt_pose(p: &Pose) -> String {
     let t = p.translation.vector * 1e3;
-    let [a, b, g] = ypr_from_rotation(&p.rotation).map(|x| x.to_degrees());
+    let [a, b, g] = ypr_from_rotation(&p.rotation).map(|x| fixed_angle(x.to_degrees(), 1));
     format!(
-        "({:.1}, {:.1}, {:.1}) mm ypr ({:.1}, {:.1}, {:.1})°",
-        t.x, t.y, t.z, a, b, g
+        "({}, {}, {}) mm ypr ({a}, {b}, {g})°",
+        fixed(t.x, 1),
+        fixed(t.y, 1),
+        fixed(t.z, 1)
     )
 }
 
@@ -169,6 +173,16 @@ pub fn status_line(c: &mut Controller) -> String {
             ));
         }
     }
+    s
+}
+
+/// A state as `where()` returns it, for people: like the status line, plus the time.
+pub fn state_line(c: &Controller, q: &[Real], tcp: &Pose, config: &str, time: Real) -> String {
+    let mut s = format!("q {}  tcp {}", fmt_joints(c, q), fmt_pose(tcp));
+    if !config.is_empty() {
+        s.push_str(&format!("  {config}"));
+    }
+    s.push_str(&format!("  t {} s", fixed(time, 3)));
     s
 }
 
@@ -224,14 +238,35 @@ pub const HELP: &[(&str, &str)] = &[
     ("set_base", "the active base frame (world → base); Cartesian targets are given in it"),
     ("speed", "speed override in percent (0, 100]"),
     ("clearance", "the smallest distance between the robot and the cell at the current joints"),
+    ("default_tool_shapes", "collision shapes for the active tool: a 20 mm-radius cylinder from the flange to the TCP (set_tool(tool(), default_tool_shapes()))"),
+    ("jtraj", "Robotics Toolbox jtraj(q0, q1, n | times[, qd0, qd1]): quintic joint trajectory, #{t, q, qd, qdd} (n steps: normalised time 0…1)"),
+    ("mtraj", "mtraj(\"quintic\"|\"trapezoidal\", q0, q1, n | times): a 1-D generator on every axis, #{t, q, qd, qdd}"),
+    ("trapezoidal", "trapezoidal(q0, q1, n | times[, #{v}]): scalar trapezoid (RTB), #{t, q, qd, qdd, t_blend, v}"),
+    ("quintic", "quintic(q0, q1, n | times[, qd0, qd1]): scalar quintic (RTB), #{t, q, qd, qdd}"),
+    ("ctraj", "ctraj(T0, T1, n | times): Cartesian straight line with a trapezoid, #{t, pose, s, sd, sdd, velocity, angular_velocity, acceleration, angular_acceleration}"),
+    ("fmt", "fmt(x, decimals): a number (or array of numbers) as text with that many decimals, for printing"),
+    ("round_to", "round_to(x, decimals): x rounded to that many decimals"),
 ];
+
+/// `help()`: the commands with their one-line descriptions, and how to learn more.
+pub fn command_list() -> String {
+    let mut s = String::from("commands (help(\"name\") shows one with its signatures):\n");
+    for (name, d) in HELP {
+        s.push_str(&format!("  {name:20} {d}\n"));
+    }
+    s.push_str("  and the rest of the scripting API: docs/scripting.md (units: metres and radians; deg() and mm() convert)");
+    s
+}
 
 /// `help("name")`: the registered signatures of `name` and its description.
 pub fn help_text(engine: &Engine, name: &str) -> String {
     let sigs = crate::script::error::signatures_named(engine, name);
     let desc = HELP.iter().find(|(n, _)| *n == name).map(|(_, d)| *d);
     if sigs.is_empty() && desc.is_none() {
-        return format!("no function named {name:?}; :help lists the commands");
+        let hint = crate::script::error::suggest_function(engine, name)
+            .map(|s| format!("; did you mean {s}?"))
+            .unwrap_or_default();
+        return format!("no function named {name:?}{hint}; help() lists the commands");
     }
     let mut out = sigs
         .iter()
@@ -246,6 +281,13 @@ pub fn help_text(engine: &Engine, name: &str) -> String {
         out.push_str(d);
     }
     out
+}
+
+/// Warns about an implausibly large Cartesian jog (see [`jog_warning`]).
+fn jog_warn(cell: &SharedCell, call: &str, d: Real, angle: bool) {
+    if let (Ok(g), Some(text)) = (cell.try_borrow(), jog_warning(call, d, angle)) {
+        (g.warn)(&text);
+    }
 }
 
 /// Creates the program's controller now (from `--robot`), if it does not exist yet.
@@ -265,11 +307,33 @@ pub fn register(engine: &mut Engine, cell: SharedCell, journal: SharedJournal) {
         ["joint: number|string", "delta: number", "()"],
         move |j: Dynamic, d: Dynamic| -> Fallible<()> {
             let d = num(&d, "jog_joint: increment")?;
+            let warn = c.try_borrow().map(|g| g.warn.clone()).ok();
             with_controller!(c, |ctl| {
                 let i = joint_index(ctl, &j)?;
+                let revolute = ctl.model().joints[i].motion.is_revolute();
+                let call = match j.read_lock::<rhai::ImmutableString>() {
+                    Some(name) => format!("jog_joint({:?}, {{}})", name.as_str()),
+                    None => format!("jog_joint({}, {{}})", i + 1),
+                };
+                let warned = jog_warning(&call, d, revolute);
+                if let (Some(w), Some(text)) = (&warn, &warned) {
+                    w(text);
+                }
                 let mut dq = vec![0.0; ctl.model().dof()];
                 dq[i] = d;
-                lift(ctl.move_ptp_rel(&dq, &MoveOptions::default()))?;
+                let r = ctl.move_ptp_rel(&dq, &MoveOptions::default());
+                // A target beyond a turn that follows from a warned increment is not warned
+                // about again.
+                let notes = ctl.take_notes();
+                if let Some(w) = &warn {
+                    for n in &notes {
+                        let angle = matches!(n, crate::controller::Note::ImplausibleAngle { .. });
+                        if !(angle && warned.is_some()) {
+                            w(&super::advice::note_text(n));
+                        }
+                    }
+                }
+                lift(r.map_err(|e| e.in_command("jog_joint")))?;
                 Ok(())
             })
         }
@@ -286,9 +350,11 @@ pub fn register(engine: &mut Engine, cell: SharedCell, journal: SharedJournal) {
             name,
             ["axis: string", what, "()"],
             move |a: &str, d: Dynamic| -> Fallible<()> {
+                let call = format!("{name}({a:?}, {{}})");
                 let (a, d) = (axis(a)?, num(&d, name)?);
+                jog_warn(&c, &call, d, rotate);
                 with_controller!(c, |ctl| {
-                    jog_cartesian(ctl, a, d, JogFrame::Base, rotate)?;
+                    lift(jog_cartesian(ctl, a, d, JogFrame::Base, rotate).map_err(|e| e.in_command(name)))?;
                     Ok(())
                 })
             }
@@ -299,9 +365,11 @@ pub fn register(engine: &mut Engine, cell: SharedCell, journal: SharedJournal) {
             name,
             ["axis: string", what, "frame: string", "()"],
             move |a: &str, d: Dynamic, f: &str| -> Fallible<()> {
+                let call = format!("{name}({a:?}, {{}}, {f:?})");
                 let (a, d, f) = (axis(a)?, num(&d, name)?, jog_frame(f)?);
+                jog_warn(&c, &call, d, rotate);
                 with_controller!(c, |ctl| {
-                    jog_cartesian(ctl, a, d, f, rotate)?;
+                    lift(jog_cartesian(ctl, a, d, f, rotate).map_err(|e| e.in_command(name)))?;
                     Ok(())
                 })
             }
@@ -407,4 +475,5 @@ pub fn register(engine: &mut Engine, cell: SharedCell, journal: SharedJournal) {
         ["name: string", "string"],
         |ctx: NativeCallContext, name: &str| -> String { help_text(ctx.engine(), name) }
     );
+    reg!(engine, "help", ["string"], || -> String { command_list() });
 }
