@@ -1,7 +1,8 @@
 //! Forward kinematics: the TCP pose and every intermediate frame of a joint-table chain.
 
 use super::KinematicsError;
-use crate::math::{Axis, Pose, Real};
+use crate::math::{pose_from_parts, Axis, Pose, Real, Rotation, Vec3};
+use crate::model::chain::{ChainEnd, ChainRow, CompiledChain};
 use crate::model::{Motion, RobotModel};
 
 /// Preallocated results of [`forward_kinematics`].
@@ -91,14 +92,17 @@ fn unsafe_free_matrix(pose: &mut Pose) -> &mut nalgebra::Matrix3<Real> {
 }
 
 /// The TCP pose in the world for joint values `q` (rad / m). Allocates nothing.
+///
+/// Evaluates the model's compiled chain ([`crate::model::chain`]): every `sin_cos` first,
+/// then one straight pass of column mixes, unrolled for the common joint counts.
 pub fn tcp_pose(model: &RobotModel, q: &[Real]) -> Result<Pose, KinematicsError> {
     check(model, q)?;
-    let mut pose = model.base;
-    for (joint, &v) in model.joints.iter().zip(q) {
-        apply_motion(&mut pose, joint.motion, v + joint.offset);
-        pose *= joint.after;
-    }
-    Ok(pose * model.tool)
+    let chain = model.compiled_chain();
+    Ok(match q.len() {
+        6 => tcp_fixed::<6>(chain, q),
+        7 => tcp_fixed::<7>(chain, q),
+        _ => tcp_any(chain, q),
+    })
 }
 
 /// Computes every frame of the chain into `data`. Allocates nothing.
@@ -115,26 +119,226 @@ pub fn forward_kinematics(
         });
     }
     data.world_from_link.resize(model.dof(), Pose::identity());
-    let mut pose = model.base;
-    for ((joint, &v), slot) in model
-        .joints
-        .iter()
-        .zip(q)
-        .zip(data.world_from_link.iter_mut())
-    {
-        apply_motion(&mut pose, joint.motion, v + joint.offset);
-        *slot = pose;
-        pose *= joint.after;
-    }
-    data.world_from_flange = pose;
-    data.world_from_tcp = pose * model.tool;
+    let chain = model.compiled_chain();
+    let links = &mut data.world_from_link[..];
+    let flange = match q.len() {
+        6 => all_fixed::<6>(chain, q, links),
+        7 => all_fixed::<7>(chain, q, links),
+        _ => all_any(chain, q, links),
+    };
+    data.world_from_flange = flange;
+    data.world_from_tcp = if chain.tool_is_identity {
+        flange
+    } else {
+        flange * chain.tool
+    };
     Ok(())
+}
+
+/// Rows with as many joints as fit on the stack for the `sin_cos` stage of [`tcp_any`].
+const STACK_ROWS: usize = 16;
+
+fn tcp_fixed<const N: usize>(chain: &CompiledChain, q: &[Real]) -> Pose {
+    let (Ok(rows), Ok(q)) = (
+        <&[ChainRow; N]>::try_from(&chain.rows[..]),
+        <&[Real; N]>::try_from(q),
+    ) else {
+        return tcp_any(chain, q);
+    };
+    let sc: [(Real, Real); N] = std::array::from_fn(|i| sin_cos_of(&rows[i], q[i]));
+    walk(chain, rows, q, |i| sc[i], &chain.end_tcp, |_, _| {})
+}
+
+fn tcp_any(chain: &CompiledChain, q: &[Real]) -> Pose {
+    let rows = &chain.rows[..];
+    if rows.len() <= STACK_ROWS {
+        let mut sc = [(0.0, 1.0); STACK_ROWS];
+        for ((o, row), &v) in sc.iter_mut().zip(rows).zip(q) {
+            *o = sin_cos_of(row, v);
+        }
+        walk(chain, rows, q, |i| sc[i], &chain.end_tcp, |_, _| {})
+    } else {
+        walk(
+            chain,
+            rows,
+            q,
+            |i| sin_cos_of(&rows[i], q[i]),
+            &chain.end_tcp,
+            |_, _| {},
+        )
+    }
+}
+
+fn all_fixed<const N: usize>(chain: &CompiledChain, q: &[Real], links: &mut [Pose]) -> Pose {
+    let (Ok(rows), Ok(q), Ok(links)) = (
+        <&[ChainRow; N]>::try_from(&chain.rows[..]),
+        <&[Real; N]>::try_from(q),
+        <&mut [Pose; N]>::try_from(&mut *links),
+    ) else {
+        return all_any(chain, q, links);
+    };
+    let sc: [(Real, Real); N] = std::array::from_fn(|i| sin_cos_of(&rows[i], q[i]));
+    let corrections = &chain.link_correction[..N];
+    walk(
+        chain,
+        rows,
+        q,
+        |i| sc[i],
+        &chain.end_flange,
+        |i, f| {
+            links[i] = link_frame(f, corrections[i].as_ref());
+        },
+    )
+}
+
+fn all_any(chain: &CompiledChain, q: &[Real], links: &mut [Pose]) -> Pose {
+    let rows = &chain.rows[..];
+    let corrections = &chain.link_correction[..];
+    walk(
+        chain,
+        rows,
+        q,
+        |i| sin_cos_of(&rows[i], q[i]),
+        &chain.end_flange,
+        |i, f| links[i] = link_frame(f, corrections[i].as_ref()),
+    )
+}
+
+/// `(sin θ, cos θ)` of a row's `Rz(θ)`.
+#[inline(always)]
+fn sin_cos_of(row: &ChainRow, q: Real) -> (Real, Real) {
+    if row.revolute {
+        (row.gain * q + row.phi).sin_cos()
+    } else {
+        row.sin_cos_phi
+    }
+}
+
+/// A frame as its three rotation columns and its origin.
+#[derive(Clone, Copy)]
+struct Frame {
+    x: Vec3,
+    y: Vec3,
+    z: Vec3,
+    t: Vec3,
+}
+
+impl Frame {
+    #[inline(always)]
+    fn pose(&self) -> Pose {
+        let m = nalgebra::Matrix3::from_columns(&[self.x, self.y, self.z]);
+        pose_from_parts(Rotation::from_matrix_unchecked(m), self.t)
+    }
+}
+
+/// The model's link frame from the compiled frame after a joint's motion.
+#[inline(always)]
+fn link_frame(f: &Frame, correction: Option<&nalgebra::Matrix3<Real>>) -> Pose {
+    match correction {
+        None => f.pose(),
+        Some(k) => {
+            let m = nalgebra::Matrix3::from_columns(&[f.x, f.y, f.z]) * k;
+            pose_from_parts(Rotation::from_matrix_unchecked(m), f.t)
+        }
+    }
+}
+
+/// One pass over the rows: `Rz(θ)·Tz(d)` as a column mix, then `Trans(u)` and `Rx(α)` (or,
+/// after the last joint, `end`). `at_link(i, frame)` sees each frame after a joint's motion.
+/// Generic and always inlined so that, for a fixed joint count, the loop unrolls and the
+/// test for the first row is resolved at compile time.
+#[inline(always)]
+fn walk(
+    chain: &CompiledChain,
+    rows: &[ChainRow],
+    q: &[Real],
+    sc: impl Fn(usize) -> (Real, Real),
+    end: &ChainEnd,
+    mut at_link: impl FnMut(usize, &Frame),
+) -> Pose {
+    let mut f = chain_start(chain);
+    let Some(last) = rows.len().checked_sub(1) else {
+        return finish(&f, end).pose();
+    };
+    for i in 0..last {
+        let row = &rows[i];
+        let moved = motion(&f, row, sc(i), q[i], i == 0 && chain.start_is_identity);
+        at_link(i, &moved);
+        // Trans(u), then Rx(α): the other two columns mix.
+        let (u, ca, sa) = (row.u, row.cos_alpha, row.sin_alpha);
+        f = Frame {
+            x: moved.x,
+            y: moved.y * ca + moved.z * sa,
+            z: moved.z * ca - moved.y * sa,
+            t: moved.t + moved.x * u.x + moved.y * u.y + moved.z * u.z,
+        };
+    }
+    let moved = motion(
+        &f,
+        &rows[last],
+        sc(last),
+        q[last],
+        last == 0 && chain.start_is_identity,
+    );
+    at_link(last, &moved);
+    finish(&moved, end).pose()
+}
+
+/// `f · Rz(θ) · Tz(d)`: two columns mix and the origin moves along z. From the identity
+/// (`from_identity`, the first row of most robots) the result is written down directly.
+#[inline(always)]
+fn motion(f: &Frame, row: &ChainRow, (s, c): (Real, Real), q: Real, from_identity: bool) -> Frame {
+    let d = row.slide_gain * q + row.d0;
+    if from_identity {
+        Frame {
+            x: Vec3::new(c, s, 0.0),
+            y: Vec3::new(-s, c, 0.0),
+            z: Vec3::z(),
+            t: Vec3::new(0.0, 0.0, d),
+        }
+    } else {
+        Frame {
+            x: f.x * c + f.y * s,
+            y: f.y * c - f.x * s,
+            z: f.z,
+            t: f.t + f.z * d,
+        }
+    }
+}
+
+/// The frame the first row starts from.
+#[inline(always)]
+fn chain_start(chain: &CompiledChain) -> Frame {
+    let m = chain.start.rotation.matrix();
+    Frame {
+        x: m.column(0).into_owned(),
+        y: m.column(1).into_owned(),
+        z: m.column(2).into_owned(),
+        t: chain.start.translation.vector,
+    }
+}
+
+/// `f · end`: the end constant `Trans(u) · rotation` after the last joint's motion.
+#[inline(always)]
+fn finish(f: &Frame, end: &ChainEnd) -> Frame {
+    let u = end.u;
+    let t = f.t + f.x * u.x + f.y * u.y + f.z * u.z;
+    match &end.rotation {
+        None => Frame { t, ..*f },
+        Some(m) => Frame {
+            x: f.x * m[(0, 0)] + f.y * m[(1, 0)] + f.z * m[(2, 0)],
+            y: f.x * m[(0, 1)] + f.y * m[(1, 1)] + f.z * m[(2, 1)],
+            z: f.x * m[(0, 2)] + f.y * m[(1, 2)] + f.z * m[(2, 2)],
+            t,
+        },
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{rot_x, rot_y, rot_z, Vec3};
+    use crate::math::{rot_x, rot_y, rot_z, translation, PI};
+    use crate::model::{CollisionSpec, Joint, Range};
 
     #[test]
     fn in_place_motion_equals_the_full_product() {
@@ -151,5 +355,186 @@ mod tests {
             }
         }
         let _ = rot_z(0.0);
+    }
+
+    /// Knuth's MMIX LCG: uniform in [lo, hi).
+    struct Lcg(u64);
+    impl Lcg {
+        fn in_range(&mut self, lo: Real, hi: Real) -> Real {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((self.0 >> 11) as Real / (1u64 << 53) as Real)
+        }
+        fn pose(&mut self) -> Pose {
+            let r = rot_x(self.in_range(-PI, PI))
+                * rot_y(self.in_range(-PI, PI))
+                * rot_z(self.in_range(-PI, PI));
+            let t = Vec3::new(
+                self.in_range(-0.5, 0.5),
+                self.in_range(-0.5, 0.5),
+                self.in_range(-0.5, 0.5),
+            );
+            pose_from_parts(r, t)
+        }
+    }
+
+    fn model(base: Pose, joints: Vec<(Motion, Real, Pose)>, tool: Pose) -> RobotModel {
+        RobotModel {
+            name: "test".into(),
+            description: String::new(),
+            source: String::new(),
+            base,
+            joints: joints
+                .into_iter()
+                .enumerate()
+                .map(|(i, (motion, offset, after))| Joint {
+                    name: format!("j{}", i + 1),
+                    motion,
+                    offset,
+                    after,
+                    limits: Range {
+                        min: -10.0,
+                        max: 10.0,
+                    },
+                    max_velocity: 1.0,
+                    max_acceleration: 1.0,
+                })
+                .collect(),
+            tool,
+            configurations: Vec::new(),
+            ik: None,
+            path: None,
+            collision: CollisionSpec::default(),
+            compiled: Default::default(),
+        }
+    }
+
+    /// The joint table multiplied out as written: base · Π J(q + offset) · C · tool, with full
+    /// products (independent of the compiled chain); the link frames on the way.
+    fn by_definition(m: &RobotModel, q: &[Real]) -> (Vec<Pose>, Pose, Pose) {
+        let mut pose = m.base;
+        let mut links = Vec::new();
+        for (j, &v) in m.joints.iter().zip(q) {
+            pose *= j.motion.transform(v + j.offset);
+            links.push(pose);
+            pose *= j.after;
+        }
+        (links, pose, pose * m.tool)
+    }
+
+    fn gap(a: &Pose, b: &Pose) -> Real {
+        (a.to_homogeneous() - b.to_homogeneous()).abs().max()
+    }
+
+    const MOTIONS: [Motion; 6] = [
+        Motion::Revolute(Axis::X),
+        Motion::Revolute(Axis::Y),
+        Motion::Revolute(Axis::Z),
+        Motion::Prismatic(Axis::X),
+        Motion::Prismatic(Axis::Y),
+        Motion::Prismatic(Axis::Z),
+    ];
+
+    /// Every motion kind, every joint count up to 9 and one past the stack buffer (18),
+    /// random constants (general rotations, Denavit–Hartenberg-like ±90° rows, nearly
+    /// parallel axes), offsets, bases and tools, identity or not.
+    #[test]
+    fn compiled_chain_equals_the_joint_table_multiplied_out() {
+        let mut rng = Lcg(0x0f0f_1234);
+        let mut checked = 0;
+        for n in (0..=9).chain([18]) {
+            for case in 0..40 {
+                let joints = (0..n)
+                    .map(|i| {
+                        let motion = if case % 4 == 0 {
+                            Motion::Revolute(Axis::Z)
+                        } else {
+                            MOTIONS[(rng.in_range(0.0, 6.0) as usize).min(5)]
+                        };
+                        let after = match (case + i) % 4 {
+                            0 => rng.pose(),
+                            1 => {
+                                let alpha = [PI / 2.0, -PI / 2.0, 0.0, PI][i % 4];
+                                translation(rng.in_range(-0.5, 0.5), 0.0, rng.in_range(-0.5, 0.5))
+                                    * crate::math::pure_rotation(rot_x(alpha))
+                            }
+                            2 => {
+                                // Nearly parallel to the next axis, turned about z.
+                                crate::math::pure_rotation(rot_z(rng.in_range(-PI, PI)))
+                                    * crate::math::pure_rotation(rot_x(1e-9))
+                                    * crate::math::pure_rotation(rot_z(rng.in_range(-PI, PI)))
+                                    * translation(0.1, -0.2, 0.3)
+                            }
+                            _ => Pose::identity(),
+                        };
+                        let offset = if case % 3 == 0 {
+                            0.0
+                        } else {
+                            rng.in_range(-1.0, 1.0)
+                        };
+                        (motion, offset, after)
+                    })
+                    .collect();
+                let base = if case % 2 == 0 {
+                    Pose::identity()
+                } else {
+                    rng.pose()
+                };
+                let tool = if case % 5 < 2 {
+                    Pose::identity()
+                } else {
+                    rng.pose()
+                };
+                let m = model(base, joints, tool);
+                let mut data = FkData::new(&m);
+                for _ in 0..5 {
+                    let q: Vec<Real> = (0..n).map(|_| rng.in_range(-4.0, 4.0)).collect();
+                    let (links, flange, tcp) = by_definition(&m, &q);
+                    let fast = tcp_pose(&m, &q).unwrap();
+                    assert!(
+                        gap(&fast, &tcp) < 1e-12,
+                        "n = {n}, case {case}: tcp off by {:e}",
+                        gap(&fast, &tcp)
+                    );
+                    forward_kinematics(&m, &mut data, &q).unwrap();
+                    assert!(
+                        gap(&data.world_from_tcp, &tcp) < 1e-12,
+                        "n = {n}, case {case}"
+                    );
+                    assert!(
+                        gap(&data.world_from_flange, &flange) < 1e-12,
+                        "n = {n}, case {case}"
+                    );
+                    for (i, (a, b)) in data.world_from_link.iter().zip(&links).enumerate() {
+                        assert!(
+                            gap(a, b) < 1e-12,
+                            "n = {n}, case {case}: link {i} off by {:e}",
+                            gap(a, b)
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 11 * 40 * 5);
+    }
+
+    #[test]
+    fn a_clone_compiles_its_own_rows() {
+        let mut rng = Lcg(7);
+        let m = model(
+            Pose::identity(),
+            vec![(Motion::Revolute(Axis::Z), 0.0, rng.pose())],
+            Pose::identity(),
+        );
+        let q = [0.4];
+        let before = tcp_pose(&m, &q).unwrap();
+        let mut other = m.clone();
+        other.joints[0].after = rng.pose();
+        let (_, _, expect) = by_definition(&other, &q);
+        assert!(gap(&tcp_pose(&other, &q).unwrap(), &expect) < 1e-12);
+        assert!(gap(&tcp_pose(&m, &q).unwrap(), &before) == 0.0);
     }
 }

@@ -465,6 +465,7 @@ impl Ctx<'_> {
             configurations,
             ik,
             path: None,
+            compiled: Default::default(),
         })
     }
 

@@ -18,6 +18,7 @@
 //! Everything here is SI: metres and radians. The file layer ([`file`]) converts from the
 //! units the file states.
 
+pub mod chain;
 pub mod dh;
 pub mod file;
 pub mod mesh;
@@ -170,6 +171,10 @@ pub struct RobotModel {
     /// Collision geometry data from the optional `[collision]` table (plain numbers; the
     /// world layer builds shapes from it).
     pub collision: CollisionSpec,
+    /// The joint table compiled for forward kinematics on first use ([`chain`]); build a
+    /// model with `ChainCache::default()` here. A model is not changed once it is used: to
+    /// vary one, clone it (a clone compiles afresh) and change the clone before using it.
+    pub compiled: chain::ChainCache,
 }
 
 /// What a robot file says about its collision geometry (`[collision]` and `[[tool.shape]]`):
@@ -256,6 +261,11 @@ pub struct PlacedGeometry {
 pub const DEFAULT_LINK_RADIUS: Real = 0.04;
 
 impl RobotModel {
+    /// The joint table in the compiled form forward kinematics evaluates (built once).
+    pub fn compiled_chain(&self) -> &chain::CompiledChain {
+        self.compiled.get(self)
+    }
+
     /// Number of joints (degrees of freedom).
     pub fn dof(&self) -> usize {
         self.joints.len()
