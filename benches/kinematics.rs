@@ -1,9 +1,13 @@
 //! Kinematics benchmarks, in one run:
 //!
 //! * FK: robosim's TCP-only `tcp_pose` and all-frames `forward_kinematics` for the UR5 and
-//!   the Panda, against a plain hand-written nalgebra product of the same UR5 chain (the
-//!   yardstick: robosim should cost at most about 1.15× it). These cycle through 64 in-limit
-//!   configurations (fixed-seed LCG).
+//!   the Panda, against the yardsticks, each robot's chain written out by hand as fast as we
+//!   could (`Ur5ByHand`, `PandaByHand`; they must agree with robosim to 1e-12), and against
+//!   the `k` crate's FK of the same chains. Targets (issue 18): `tcp_pose` ≤ 1.15× the
+//!   yardstick, all frames ≤ 1.3×. These cycle through 64 in-limit configurations
+//!   (fixed-seed LCG). Before criterion's figures, an interleaved pass (15 rounds over 1000
+//!   configurations, every case in turn) prints each FK, Jacobian and IK figure as a ratio
+//!   against the yardstick and against k measured side by side.
 //! * IK: closed form (UR5, Denso: every solution, and only the one nearest the robot's
 //!   default configuration over all 2π-equivalents), numeric from a fixed seed (UR5 `home`, Panda `ready`) and
 //!   the peer, the `k` crate's `JacobianIkSolver`, on the same chains and the same targets:
@@ -11,7 +15,7 @@
 //!   prints to stderr each numeric solver's success rate (position error < 0.1 mm,
 //!   orientation error < 1 mrad and every joint inside its limits, checked here with
 //!   robosim's FK, not the solver's own flag) and its median time per solve.
-//! * Jacobian: the 6×n base-frame Jacobian, UR5 and Panda.
+//! * Jacobian: the 6×n base-frame Jacobian, UR5 and Panda (and k's, in the interleaved pass).
 //!
 //! Run: `cargo bench --bench kinematics -- --warm-up-time 1 --measurement-time 3`.
 
@@ -69,14 +73,124 @@ fn configurations_n(model: &RobotModel, seed: u64, n: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The UR5 chain written by hand from UR's standard DH numbers (metres, radians):
-/// T = Π_i Rz(q_i) · Trans(a_i, 0, d_i) · Rx(α_i).
-struct Ur5ByHand {
+type V3 = Vector3<f64>;
+
+/// `R · Rz(θ)` on the columns `x`, `y` (`z` is unchanged), given `(sin θ, cos θ)`.
+#[inline(always)]
+fn turn(x: V3, y: V3, (s, c): (f64, f64)) -> (V3, V3) {
+    (x * c + y * s, y * c - x * s)
+}
+
+#[inline(always)]
+fn pose_from_columns(x: V3, y: V3, z: V3, t: V3) -> Pose {
+    robosim::math::pose_from_parts(
+        nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z])),
+        t,
+    )
+}
+
+/// The yardstick: the UR5 written out by hand from UR's standard DH numbers (metres),
+/// T = Π_i Rz(q_i) · Tz(d_i) · Tx(a_i) · Rx(α_i), as fast as we could make it: all six
+/// `sin_cos` first (no call between the column updates), the first joint from the identity
+/// written down, each `Rz` a mix of two columns, each translation one column times its one
+/// non-zero length, and `Rx(±90°)` a renaming of columns (no arithmetic). It is faster than
+/// an `Isometry3` product with `UnitQuaternion` joint rotations and precomputed link
+/// transforms ([`Ur5Quaternion`]), the floor issue 18 measured.
+struct Ur5ByHand;
+
+impl Ur5ByHand {
+    const D1: f64 = 0.089159;
+    const A2: f64 = -0.425;
+    const A3: f64 = -0.39225;
+    const D4: f64 = 0.10915;
+    const D5: f64 = 0.09465;
+    const D6: f64 = 0.0823;
+
+    #[inline(never)]
+    fn tcp(&self, q: &[f64]) -> Pose {
+        let q: &[f64; 6] = q.try_into().expect("6 joint values");
+        let sc = q.map(f64::sin_cos);
+        // Joint 1 from the identity: Rz(q1), Tz(d1), then Rx(90°): y ← z, z ← −y.
+        let (s, c) = sc[0];
+        let x = V3::new(c, s, 0.0);
+        let y = V3::new(0.0, 0.0, 1.0);
+        let z = V3::new(s, -c, 0.0);
+        let mut t = V3::new(0.0, 0.0, Self::D1);
+        // Joints 2 and 3: Rz, Tx(a).
+        let (x, y) = turn(x, y, sc[1]);
+        t += x * Self::A2;
+        let (x, y) = turn(x, y, sc[2]);
+        t += x * Self::A3;
+        // Joint 4: Rz, Tz(d4), Rx(90°).
+        let (x, y) = turn(x, y, sc[3]);
+        t += z * Self::D4;
+        let (y, z) = (z, -y);
+        // Joint 5: Rz, Tz(d5), Rx(−90°): y ← −z, z ← y.
+        let (x, y) = turn(x, y, sc[4]);
+        t += z * Self::D5;
+        let (y, z) = (-z, y);
+        // Joint 6: Rz, Tz(d6).
+        let (x, y) = turn(x, y, sc[5]);
+        t += z * Self::D6;
+        pose_from_columns(x, y, z, t)
+    }
+}
+
+/// The Panda with the Franka Hand written out by hand in the same style, from Franka's
+/// modified DH table: T = Π_i Rx(α_{i−1}) · Tx(a_{i−1}) · Rz(q_i) · Tz(d_i) · Tz(0.107)
+/// (flange) · Tz(0.1034) · Rz(−45°) (hand TCP); every α is 0 or ±90°, so each `Rx` is a
+/// renaming.
+struct PandaByHand;
+
+impl PandaByHand {
+    #[inline(never)]
+    fn tcp(&self, q: &[f64]) -> Pose {
+        let q: &[f64; 7] = q.try_into().expect("7 joint values");
+        let sc = q.map(f64::sin_cos);
+        // Joint 1 from the identity: Rz(q1), Tz(0.333).
+        let (s, c) = sc[0];
+        let (x, y, z) = (V3::new(c, s, 0.0), V3::new(-s, c, 0.0), V3::z());
+        let mut t = V3::new(0.0, 0.0, 0.333);
+        // Joint 2: Rx(−90°) (y ← −z, z ← y), Rz.
+        let (y, z) = (-z, y);
+        let (x, y) = turn(x, y, sc[1]);
+        // Joint 3: Rx(90°) (y ← z, z ← −y), Rz, Tz(0.316).
+        let (y, z) = (z, -y);
+        let (x, y) = turn(x, y, sc[2]);
+        t += z * 0.316;
+        // Joint 4: Rx(90°), Tx(0.0825), Rz.
+        let (y, z) = (z, -y);
+        t += x * 0.0825;
+        let (x, y) = turn(x, y, sc[3]);
+        // Joint 5: Rx(−90°), Tx(−0.0825), Rz, Tz(0.384).
+        let (y, z) = (-z, y);
+        t += x * -0.0825;
+        let (x, y) = turn(x, y, sc[4]);
+        t += z * 0.384;
+        // Joint 6: Rx(90°), Rz.
+        let (y, z) = (z, -y);
+        let (x, y) = turn(x, y, sc[5]);
+        // Joint 7: Rx(90°), Tx(0.088), Rz.
+        let (y, z) = (z, -y);
+        t += x * 0.088;
+        let (x, y) = turn(x, y, sc[6]);
+        // Flange Tz(0.107), hand Tz(0.1034) · Rz(−45°).
+        t += z * (0.107 + 0.1034);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let (x, y) = turn(x, y, (-h, h));
+        pose_from_columns(x, y, z, t)
+    }
+}
+
+/// The floor issue 18 measured: the UR5 as an `Isometry3` product with `UnitQuaternion`
+/// joint rotations about z and precomputed constant link transforms (for the record; the
+/// yardstick is [`Ur5ByHand`]).
+struct Ur5Quaternion {
     links: [Isometry3<f64>; 6],
 }
 
-impl Ur5ByHand {
-    fn new() -> Ur5ByHand {
+impl Ur5Quaternion {
+    fn new() -> Ur5Quaternion {
         let d = [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823];
         let a = [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0];
         let h = std::f64::consts::FRAC_PI_2;
@@ -87,9 +201,10 @@ impl Ur5ByHand {
                 UnitQuaternion::from_axis_angle(&Vector3::x_axis(), alpha[i]),
             )
         });
-        Ur5ByHand { links }
+        Ur5Quaternion { links }
     }
 
+    #[inline(never)]
     fn tcp(&self, q: &[f64]) -> Isometry3<f64> {
         let mut t = Isometry3::identity();
         for (link, &qi) in self.links.iter().zip(q) {
@@ -99,42 +214,243 @@ impl Ur5ByHand {
     }
 }
 
+/// The largest element difference of two poses' homogeneous matrices.
+fn gap(a: &nalgebra::Matrix4<f64>, b: &nalgebra::Matrix4<f64>) -> f64 {
+    (a - b).abs().max()
+}
+
+/// Asserts that a hand-written chain computes what robosim computes, to 1e-12.
+fn check_by_hand(model: &RobotModel, qs: &[Vec<f64>], by_hand: impl Fn(&[f64]) -> Pose) {
+    for q in qs {
+        let ours = tcp_pose(model, q).expect("joint count").to_homogeneous();
+        let theirs = by_hand(q).to_homogeneous();
+        let d = gap(&ours, &theirs);
+        assert!(
+            d < 1e-12,
+            "hand-written {} differs from robosim by {d:e} at {q:?}",
+            model.name
+        );
+    }
+}
+
+/// k's forward kinematics to the TCP (`end_transform`, after setting the joints).
+fn k_tcp(arm: &k::SerialChain<f64>, q: &[f64]) -> k::Isometry3<f64> {
+    arm.set_joint_positions_unchecked(q);
+    arm.end_transform()
+}
+
+/// k's forward kinematics of every frame (`update_transforms`).
+fn k_all(arm: &k::SerialChain<f64>, q: &[f64]) -> Vec<k::Isometry3<f64>> {
+    arm.set_joint_positions_unchecked(q);
+    arm.update_transforms()
+}
+
+/// Median of the values.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Times `f` over all inputs `reps` times: nanoseconds per call.
+fn per_call<T>(inputs: &[T], reps: usize, mut f: impl FnMut(&T)) -> f64 {
+    let start = Instant::now();
+    for _ in 0..reps {
+        for x in inputs {
+            f(black_box(x));
+        }
+    }
+    start.elapsed().as_secs_f64() * 1e9 / (reps * inputs.len()) as f64
+}
+
+/// The figures of issue 18 side by side, measured in interleaved rounds (every case once per
+/// round, in turn), so that a drift in the machine's speed moves them all alike. Each ratio
+/// is the median of the per-round ratios. Printed to stderr before criterion's figures.
+fn interleaved_ratios(ur5: &RobotModel, panda: &RobotModel) {
+    const ROUNDS: usize = 15;
+    const CONFIGS: usize = 1000;
+    const REPS: usize = 10;
+    let ur5_qs = configurations_n(ur5, 0x5eed_1005, CONFIGS);
+    let panda_qs = configurations_n(panda, 0x5eed_1007, CONFIGS);
+    let ur5_targets: Vec<Pose> = ur5_qs.iter().map(|q| tcp_pose(ur5, q).unwrap()).collect();
+    let (ur5_k, panda_k) = (k_chain(ur5), k_chain(panda));
+    let quaternion = Ur5Quaternion::new();
+    let ik = AnalyticIk::new(ur5).expect("closed form");
+    let mut ik_out = Vec::with_capacity(64);
+    let mut ur5_fk = FkData::new(ur5);
+    let mut panda_fk = FkData::new(panda);
+    let mut ur5_jac = JacobianData::new(ur5);
+    let mut panda_jac = JacobianData::new(panda);
+
+    let names = [
+        "fk_tcp/ur5_by_hand (yardstick)",
+        "fk_tcp/ur5_quaternion",
+        "fk_tcp/ur5",
+        "fk_tcp/ur5_k",
+        "fk_all/ur5",
+        "fk_all/ur5_k",
+        "fk_tcp/panda_by_hand (yardstick)",
+        "fk_tcp/panda",
+        "fk_tcp/panda_k",
+        "fk_all/panda",
+        "fk_all/panda_k",
+        "jacobian/ur5",
+        "jacobian/ur5_k",
+        "jacobian/panda",
+        "jacobian/panda_k",
+        "ik_analytic/ur5 (every solution)",
+    ];
+    let mut t: Vec<Vec<f64>> = vec![Vec::with_capacity(ROUNDS); names.len()];
+    for _ in 0..ROUNDS {
+        let q5 = &ur5_qs;
+        let q7 = &panda_qs;
+        t[0].push(per_call(q5, REPS, |q| {
+            black_box(Ur5ByHand.tcp(q));
+        }));
+        t[1].push(per_call(q5, REPS, |q| {
+            black_box(quaternion.tcp(q));
+        }));
+        t[2].push(per_call(q5, REPS, |q| {
+            let _ = black_box(tcp_pose(ur5, q));
+        }));
+        t[3].push(per_call(q5, REPS, |q| {
+            black_box(k_tcp(&ur5_k, q));
+        }));
+        t[4].push(per_call(q5, REPS, |q| {
+            let _ = black_box(forward_kinematics(ur5, &mut ur5_fk, q));
+            black_box(&ur5_fk);
+        }));
+        t[5].push(per_call(q5, REPS, |q| {
+            black_box(k_all(&ur5_k, q));
+        }));
+        t[6].push(per_call(q7, REPS, |q| {
+            black_box(PandaByHand.tcp(q));
+        }));
+        t[7].push(per_call(q7, REPS, |q| {
+            let _ = black_box(tcp_pose(panda, q));
+        }));
+        t[8].push(per_call(q7, REPS, |q| {
+            black_box(k_tcp(&panda_k, q));
+        }));
+        t[9].push(per_call(q7, REPS, |q| {
+            let _ = black_box(forward_kinematics(panda, &mut panda_fk, q));
+            black_box(&panda_fk);
+        }));
+        t[10].push(per_call(q7, REPS, |q| {
+            black_box(k_all(&panda_k, q));
+        }));
+        t[11].push(per_call(q5, REPS, |q| {
+            let _ = black_box(jacobian(ur5, &mut ur5_jac, q, JacobianFrame::Base));
+            black_box(&ur5_jac.j);
+        }));
+        t[12].push(per_call(q5, REPS, |q| {
+            ur5_k.set_joint_positions_unchecked(q);
+            black_box(k::jacobian(&ur5_k));
+        }));
+        t[13].push(per_call(q7, REPS, |q| {
+            let _ = black_box(jacobian(panda, &mut panda_jac, q, JacobianFrame::Base));
+            black_box(&panda_jac.j);
+        }));
+        t[14].push(per_call(q7, REPS, |q| {
+            panda_k.set_joint_positions_unchecked(q);
+            black_box(k::jacobian(&panda_k));
+        }));
+        t[15].push(per_call(&ur5_targets, REPS, |p| {
+            let _ = black_box(ik.solve(ur5, p, Expand::OnePerBranch, &mut ik_out));
+            black_box(&ik_out);
+        }));
+    }
+    // Per case: the yardstick (same robot's hand-written TCP product) and k's same operation.
+    let yard = |i: usize| {
+        if (6..=10).contains(&i) || i == 13 || i == 14 {
+            6
+        } else {
+            0
+        }
+    };
+    let peer = |i: usize| -> Option<usize> {
+        match i {
+            2 => Some(3),
+            4 => Some(5),
+            7 => Some(8),
+            9 => Some(10),
+            11 => Some(12),
+            13 => Some(14),
+            _ => None,
+        }
+    };
+    let ratio = |a: usize, b: usize| median((0..ROUNDS).map(|r| t[a][r] / t[b][r]).collect());
+    eprintln!(
+        "\ninterleaved: {ROUNDS} rounds × {CONFIGS} in-limit configurations × {REPS}; median ns \
+         per call; ratios are medians of per-round ratios"
+    );
+    eprintln!(
+        "{:34} {:>9} {:>13} {:>9}",
+        "case", "ns", "/ yardstick", "/ k"
+    );
+    for (i, name) in names.iter().enumerate() {
+        let ns = median(t[i].clone());
+        let vs_k = peer(i).map_or("".to_string(), |k| format!("{:.3}", ratio(i, k)));
+        eprintln!("{name:34} {ns:9.1} {:>13.3} {vs_k:>9}", ratio(i, yard(i)));
+    }
+    eprintln!();
+}
+
 fn bench_fk(c: &mut Criterion) {
     let ur5 = robot("ur5");
     let panda = robot("panda");
     let ur5_qs = configurations(&ur5, 0x5eed_0005);
     let panda_qs = configurations(&panda, 0x5eed_0007);
-    let by_hand = Ur5ByHand::new();
+    let quaternion = Ur5Quaternion::new();
 
-    // The yardstick must compute the same thing.
-    for q in &ur5_qs {
-        let ours = tcp_pose(&ur5, q).expect("6 joint values").to_homogeneous();
-        let theirs = by_hand.tcp(q).to_homogeneous();
-        let d = (ours - theirs).abs().max();
-        assert!(
-            d < 1e-12,
-            "hand-written UR5 differs from robosim by {d:e} at {q:?}"
-        );
-    }
+    // The yardsticks must compute the same thing; so must k.
+    check_by_hand(&ur5, &ur5_qs, |q| Ur5ByHand.tcp(q));
+    check_by_hand(&panda, &panda_qs, |q| PandaByHand.tcp(q));
+    check_by_hand(&ur5, &ur5_qs, |q| {
+        let p = quaternion.tcp(q);
+        robosim::math::pose_from_parts(p.rotation.to_rotation_matrix(), p.translation.vector)
+    });
+    let (ur5_k, panda_k) = (k_chain(&ur5), k_chain(&panda));
+    check_k_fk(&ur5, &ur5_k);
+    check_k_fk(&panda, &panda_k);
+
+    interleaved_ratios(&ur5, &panda);
 
     let mut group = c.benchmark_group("fk_tcp");
     let mut i = 0;
+    group.bench_function("ur5_by_hand", |b| {
+        b.iter(|| {
+            i = (i + 1) % N_CONFIGS;
+            Ur5ByHand.tcp(black_box(&ur5_qs[i]))
+        })
+    });
     group.bench_function("ur5", |b| {
         b.iter(|| {
             i = (i + 1) % N_CONFIGS;
             tcp_pose(black_box(&ur5), black_box(&ur5_qs[i]))
         })
     });
-    group.bench_function("ur5_handwritten", |b| {
+    group.bench_function("ur5_k", |b| {
         b.iter(|| {
             i = (i + 1) % N_CONFIGS;
-            black_box(&by_hand).tcp(black_box(&ur5_qs[i]))
+            k_tcp(&ur5_k, black_box(&ur5_qs[i]))
+        })
+    });
+    group.bench_function("panda_by_hand", |b| {
+        b.iter(|| {
+            i = (i + 1) % N_CONFIGS;
+            PandaByHand.tcp(black_box(&panda_qs[i]))
         })
     });
     group.bench_function("panda", |b| {
         b.iter(|| {
             i = (i + 1) % N_CONFIGS;
             tcp_pose(black_box(&panda), black_box(&panda_qs[i]))
+        })
+    });
+    group.bench_function("panda_k", |b| {
+        b.iter(|| {
+            i = (i + 1) % N_CONFIGS;
+            k_tcp(&panda_k, black_box(&panda_qs[i]))
         })
     });
     group.finish();
@@ -149,6 +465,12 @@ fn bench_fk(c: &mut Criterion) {
             r
         })
     });
+    group.bench_function("ur5_k", |b| {
+        b.iter(|| {
+            i = (i + 1) % N_CONFIGS;
+            k_all(&ur5_k, black_box(&ur5_qs[i]))
+        })
+    });
     let mut data = FkData::new(&panda);
     group.bench_function("panda", |b| {
         b.iter(|| {
@@ -156,6 +478,12 @@ fn bench_fk(c: &mut Criterion) {
             let r = forward_kinematics(black_box(&panda), &mut data, black_box(&panda_qs[i]));
             black_box(&data);
             r
+        })
+    });
+    group.bench_function("panda_k", |b| {
+        b.iter(|| {
+            i = (i + 1) % N_CONFIGS;
+            k_all(&panda_k, black_box(&panda_qs[i]))
         })
     });
     group.finish();

@@ -7,6 +7,8 @@ mod util;
 mod cli;
 // Every script under scripts/ runs and passes.
 mod scripts;
+// `check` at scale: parallel jobs, shards, JUnit/JSONL reports, timeouts, manifests.
+mod check_batch;
 // FK, rotations, slerp and transforms against the independent reference data.
 mod reference;
 // Property tests: matrix ↔ quaternion ↔ axis-angle ↔ every Euler sequence, poses.

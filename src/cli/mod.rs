@@ -4,12 +4,14 @@
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
 
+mod batch;
 mod check;
 mod fk;
 mod ik;
 mod jacobian;
 mod joints;
 mod log;
+mod manifest;
 mod repl;
 mod run;
 
@@ -127,6 +129,8 @@ enum Command {
         paths: Vec<PathBuf>,
         #[command(flatten)]
         args: ScriptArgs,
+        #[command(flatten)]
+        check: check::CheckArgs,
     },
     /// Forward kinematics: print the TCP pose for given joint values.
     Fk {
@@ -214,7 +218,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             } => log::export(&file, &topic, out.as_deref()),
             LogCommand::Recover { input, output } => log::recover(&input, &output),
         },
-        Command::Check { paths, args } => check::check(&paths, &args.options()),
+        Command::Check { paths, args, check } => check::check(&paths, &args.options(), &check),
         Command::Fk {
             robot,
             joints,

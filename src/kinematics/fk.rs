@@ -270,7 +270,9 @@ fn walk(
             x: moved.x,
             y: moved.y * ca + moved.z * sa,
             z: moved.z * ca - moved.y * sa,
-            t: moved.t + moved.x * u.x + moved.y * u.y + moved.z * u.z,
+            // Summed as `t + R·u`, the order of a pose product, so that chains whose
+            // constants are exact (UR, Panda) give bit for bit the table multiplied out.
+            t: moved.t + (moved.x * u.x + moved.y * u.y + moved.z * u.z),
         };
     }
     let moved = motion(
@@ -322,7 +324,7 @@ fn chain_start(chain: &CompiledChain) -> Frame {
 #[inline(always)]
 fn finish(f: &Frame, end: &ChainEnd) -> Frame {
     let u = end.u;
-    let t = f.t + f.x * u.x + f.y * u.y + f.z * u.z;
+    let t = f.t + (f.x * u.x + f.y * u.y + f.z * u.z);
     match &end.rotation {
         None => Frame { t, ..*f },
         Some(m) => Frame {
@@ -519,6 +521,25 @@ mod tests {
             }
         }
         assert_eq!(checked, 11 * 40 * 5);
+    }
+
+    /// For a chain whose constants need no folding (z joints, `Trans · Rx(α)` rows: the UR5
+    /// file), the compiled chain does the same floating-point operations as the table
+    /// multiplied out, so the results are identical, not just close: results that sit on
+    /// rounding (the condition number at an exact singularity) do not change.
+    #[test]
+    fn the_ur5_is_bit_for_bit_the_table_multiplied_out() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ur5.toml");
+        let m = crate::model::load_robot(&path).unwrap();
+        let mut rng = Lcg(99);
+        let mut data = FkData::new(&m);
+        for _ in 0..200 {
+            let q: Vec<Real> = (0..6).map(|_| rng.in_range(-6.0, 6.0)).collect();
+            let (links, _, tcp) = by_definition(&m, &q);
+            assert_eq!(tcp_pose(&m, &q).unwrap(), tcp, "{q:?}");
+            forward_kinematics(&m, &mut data, &q).unwrap();
+            assert_eq!(data.world_from_link, links, "{q:?}");
+        }
     }
 
     #[test]

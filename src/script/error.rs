@@ -163,7 +163,11 @@ fn message(err: &EvalAltResult, engine: &Engine, limits: &Limits) -> String {
             };
             format!("script stopped: {limit}")
         }
-        EvalAltResult::ErrorTerminated(_, _) => "script stopped: interrupted".to_string(),
+        // The reason travels as the token (`ScriptOptions::timeout`); Ctrl-C sends none.
+        EvalAltResult::ErrorTerminated(token, _) => match token.clone().into_immutable_string() {
+            Ok(reason) => format!("script stopped: {reason}"),
+            Err(_) => "script stopped: interrupted".to_string(),
+        },
         EvalAltResult::ErrorFunctionNotFound(sig, _) => {
             let mut msg = format!("function not found: {sig}");
             let available = signatures_named(engine, fn_name(sig));

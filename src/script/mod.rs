@@ -29,6 +29,7 @@ use rhai::{Dynamic, Engine, Scope};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// Set (by the command line's Ctrl-C handler) to stop the running script: the engine ends it
 /// with "script stopped: interrupted" at its next operation, and the run unwinds normally,
@@ -53,6 +54,29 @@ pub const MAX_MODULES: usize = 64;
 /// Default operation limit of [`ScriptOptions`].
 pub const DEFAULT_MAX_OPERATIONS: u64 = 50_000_000;
 
+/// A value a script gets as a constant before it starts (`robosim check --manifest`).
+#[derive(Debug, Clone)]
+pub enum Constant {
+    Int(i64),
+    Float(f64),
+    Bool(bool),
+    Text(String),
+}
+
+impl PartialEq for Constant {
+    fn eq(&self, other: &Constant) -> bool {
+        match (self, other) {
+            (Constant::Int(a), Constant::Int(b)) => a == b,
+            (Constant::Float(a), Constant::Float(b)) => a.to_bits() == b.to_bits(),
+            (Constant::Bool(a), Constant::Bool(b)) => a == b,
+            (Constant::Text(a), Constant::Text(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
+impl Eq for Constant {}
+
 /// How a script runs: where robots come from and how long it may run.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ScriptOptions {
@@ -68,6 +92,11 @@ pub struct ScriptOptions {
     pub log: Option<PathBuf>,
     /// Recording rates, for `log` and for `start_log()`.
     pub log_rate: RecordRate,
+    /// Wall-clock limit of one run, on top of the operation limit: past it the script stops
+    /// at its next operation with "script stopped: timeout after S s".
+    pub timeout: Option<Duration>,
+    /// Constants in the script's top-level scope before it starts (name, value).
+    pub constants: Vec<(String, Constant)>,
 }
 
 impl Default for ScriptOptions {
@@ -79,6 +108,8 @@ impl Default for ScriptOptions {
             scene: None,
             log: None,
             log_rate: RecordRate::default(),
+            timeout: None,
+            constants: Vec::new(),
         }
     }
 }
@@ -172,6 +203,15 @@ fn run(
         .map_err(|e| error::from_parse(&e, origin))
         .and_then(|mut ast| {
             ast.set_source(origin);
+            if !opts.constants.is_empty() {
+                // Declared as top-level `const`s in a separate prelude (so the script's
+                // own line numbers stay), they are also `global::NAME` inside functions.
+                let prelude = engine
+                    .compile(constants_prelude(&opts.constants))
+                    .map_err(|e| error::from_parse(&e, "(constants)"))?;
+                ast = prelude.merge(&ast);
+                ast.set_source(origin);
+            }
             let mut scope = Scope::new();
             engine
                 .run_ast_with_scope(&mut scope, &ast)
@@ -197,6 +237,45 @@ fn run(
     }
 }
 
+/// Rhai source declaring `constants` (`const speed = 0.25;` ...). Names are identifiers
+/// (the caller checks); floats print in Rust's shortest round-trip form, which Rhai reads
+/// back exactly.
+fn constants_prelude(constants: &[(String, Constant)]) -> String {
+    let mut src = String::new();
+    for (name, value) in constants {
+        let literal = match value {
+            Constant::Int(i) => i.to_string(),
+            Constant::Float(x) => {
+                let t = format!("{x:?}");
+                if t.contains(['.', 'e', 'E']) {
+                    t
+                } else {
+                    format!("{t}.0")
+                }
+            }
+            Constant::Bool(b) => b.to_string(),
+            Constant::Text(t) => {
+                let mut q = String::from("\"");
+                for c in t.chars() {
+                    match c {
+                        '"' => q.push_str("\\\""),
+                        '\\' => q.push_str("\\\\"),
+                        '\n' => q.push_str("\\n"),
+                        '\r' => q.push_str("\\r"),
+                        '\t' => q.push_str("\\t"),
+                        c if (c as u32) < 0x20 => q.push_str(&format!("\\x{:02x}", c as u32)),
+                        c => q.push(c),
+                    }
+                }
+                q.push('"');
+                q
+            }
+        };
+        src.push_str(&format!("const {name} = {literal};\n"));
+    }
+    src
+}
+
 /// The teach-in commands and their one-line descriptions (for the REPL's `:help`).
 pub fn teach_help() -> &'static [(&'static str, &'static str)] {
     bindings::teach::HELP
@@ -219,10 +298,18 @@ fn build_engine(
         .set_max_array_size(MAX_ARRAY_SIZE)
         .set_max_map_size(MAX_MAP_SIZE)
         .set_max_modules(MAX_MODULES);
-    engine.on_progress(|_| {
-        interrupt_flag()
-            .load(Ordering::Relaxed)
-            .then_some(Dynamic::UNIT)
+    let deadline = opts.timeout.map(|t| (Instant::now() + t, t));
+    engine.on_progress(move |ops| {
+        if interrupt_flag().load(Ordering::Relaxed) {
+            return Some(Dynamic::UNIT);
+        }
+        // The clock is read every 1024 operations (a few microseconds apart).
+        match deadline {
+            Some((at, t)) if ops % 1024 == 0 && Instant::now() >= at => Some(Dynamic::from(
+                format!("timeout after {} s", t.as_secs_f64()),
+            )),
+            _ => None,
+        }
     });
     let files = sandbox::RobotFiles {
         robot: opts.robot.clone(),
