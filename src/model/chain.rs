@@ -107,16 +107,25 @@ pub fn canonical_axis(motion: Motion) -> (Mat3, Real, bool) {
     }
 }
 
-/// z-x-z Euler angles `(γ, α, β)` with `m = Rz(γ) · Rx(α) · Rz(β)`, each fitted to what the
-/// previous ones leave, so that the product reproduces `m` to rounding even where `α` is
+/// z-x-z Euler angles `(γ, α, β)` with `m = Rz(γ) · Rx(α) · Rz(β)`, |γ| ≤ π/2, each fitted
+/// to what the previous ones leave, so that the product reproduces `m` to rounding even where `α` is
 /// near 0 or π (where γ and β are individually ill-defined). Returns `(γ, cos α, sin α, β)`.
 pub fn zxz(m: &Mat3) -> (Real, Real, Real, Real) {
     // m·e_z = Rz(γ)·(0, −sin α, cos α) = (sin γ sin α, −cos γ sin α, cos α).
+    // Of the two solutions (γ, α) and (γ ± π, −α), the one with |γ| ≤ π/2: a plain Rx(α)
+    // of either sign then keeps γ = 0 exactly, so nothing needs folding.
     let (x, y) = (m[(0, 2)], m[(1, 2)]);
     let gamma = if x == 0.0 && y == 0.0 {
         0.0
     } else {
-        x.atan2(-y)
+        let g = x.atan2(-y);
+        if g > std::f64::consts::FRAC_PI_2 {
+            g - std::f64::consts::PI
+        } else if g < -std::f64::consts::FRAC_PI_2 {
+            g + std::f64::consts::PI
+        } else {
+            g
+        }
     };
     let n = if gamma == 0.0 {
         *m
@@ -125,8 +134,6 @@ pub fn zxz(m: &Mat3) -> (Real, Real, Real, Real) {
     };
     // n = Rx(α)·Rz(β): n·e_z = (0, −sin α, cos α).
     let (sa, ca) = (-n[(1, 2)], n[(2, 2)]);
-    let h = sa.hypot(ca);
-    let (sa, ca) = (sa / h, ca / h);
     let rest = if sa == 0.0 && ca == 1.0 {
         n
     } else {
