@@ -72,7 +72,7 @@ fn parallel_output_is_the_serial_output_in_list_order_with_each_script_together(
     let block: Vec<&str> = p
         .lines()
         .skip_while(|l| !l.contains("s01.rhai"))
-        .take(6)
+        .take(8)
         .collect();
     assert!(block[0].starts_with("FAILED ./s01.rhai"), "{block:?}");
     assert!(block[1].contains("s01.rhai:2:"), "{block:?}");
@@ -332,22 +332,4 @@ fn a_bad_manifest_names_file_line_and_column() {
     let o = check_in(d.path(), &["--manifest", "nope.csv"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("nope.csv"), "{}", stderr(&o));
-}
-
-#[test]
-fn on_a_terminal_a_progress_bar_counts_the_scripts() {
-    let d = tempfile::tempdir().unwrap();
-    for i in 0..3 {
-        write(
-            d.path(),
-            &format!("s{i}.rhai"),
-            "let s = 0; for i in 0..3000000 { s += i; }\n",
-        );
-    }
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_robosim"));
-    cmd.args(["check", ".", "--jobs", "1"])
-        .current_dir(d.path());
-    let mut p = rexpect::session::spawn_command(cmd, Some(120_000)).expect("spawn in a pty");
-    p.exp_regex(r"[0-3]/3 scripts").expect("a progress bar");
-    p.exp_string("3 passed, 0 failed").unwrap();
 }

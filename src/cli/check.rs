@@ -45,7 +45,12 @@ pub struct CheckArgs {
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
     /// Wall-clock limit per script in seconds, on top of the operation limit; 0: none.
-    #[arg(long, value_name = "S", default_value = "300")]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "300",
+        allow_hyphen_values = true
+    )]
     timeout: String,
     /// Read the jobs from a CSV file (script, robot, cell, parameters) instead of PATHs.
     #[arg(long, value_name = "FILE", conflicts_with = "paths")]
