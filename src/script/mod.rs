@@ -90,13 +90,15 @@ pub struct ScriptOptions {
     pub scene: Option<PathBuf>,
     /// Record the run to this MCAP file (`robosim run --log`), from the first cycle on.
     pub log: Option<PathBuf>,
-    /// Recording rates, for `log` and for `start_log()`.
+    /// Recording rates, for `log`, `start_log()` and the live view.
     pub log_rate: RecordRate,
     /// Wall-clock limit of one run, on top of the operation limit: past it the script stops
     /// at its next operation with "script stopped: timeout after S s".
     pub timeout: Option<Duration>,
     /// Constants in the script's top-level scope before it starts (name, value).
     pub constants: Vec<(String, Constant)>,
+    /// Stream the run to this live view (`--live`), paced in wall-clock time.
+    pub live: Option<crate::record::LiveView>,
 }
 
 impl Default for ScriptOptions {
@@ -110,6 +112,7 @@ impl Default for ScriptOptions {
             log_rate: RecordRate::default(),
             timeout: None,
             constants: Vec::new(),
+            live: None,
         }
     }
 }
@@ -127,6 +130,20 @@ pub struct RunReport {
     pub cycle_time: Option<f64>,
     /// Simulated controller time at the end (s).
     pub time: Option<f64>,
+    /// Per task (robot) that ran a program: time busy and waiting.
+    pub tasks: Vec<TaskSummary>,
+    /// The cell's clock at the end (s): its cycle time with several tasks.
+    pub cell_time: Option<f64>,
+}
+
+/// How a task spent the cell's time.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TaskSummary {
+    pub name: String,
+    /// Seconds moving (or running at rest between waits).
+    pub busy: f64,
+    /// Seconds waiting, per reason (`signal x`, `barrier y`, `wait(time)`, ...).
+    pub waits: Vec<(String, f64)>,
 }
 
 /// Runs the script file at `path`. Modules it imports and points files it saves or loads
@@ -191,6 +208,9 @@ fn run(
         let mut g = cell.borrow_mut();
         g.origin = origin.to_string();
         g.log_rate = opts.log_rate;
+        if let Some(view) = &opts.live {
+            g.start_live(view);
+        }
         if let Some(r) = recorder {
             g.start_log(r).map_err(|e| plain(e.to_string()))?;
         }
@@ -215,23 +235,27 @@ fn run(
             let mut scope = Scope::new();
             engine
                 .run_ast_with_scope(&mut scope, &ast)
+                .and_then(|_| bindings::run_pending_tasks(&cell, &engine, &ast))
                 .map_err(|e| error::from_eval(&e, origin, &engine, &limits))
         });
     match result {
         Ok(_) => {
             let report = bindings::finish(&cell);
-            let stopped = cell.borrow_mut().stop_log();
+            let stopped = cell.borrow_mut().stop_capture();
             stopped.map_err(|e| plain(e.to_string()))?;
             Ok(report)
         }
         Err(e) => {
-            // The error goes into the recording, which is then finished.
+            // The error goes into the recording (unless the command that failed logged it
+            // already, with its line), which is then finished.
             let mut g = cell.borrow_mut();
             if let Some(c) = g.log.borrow_mut().as_mut() {
-                let line = e.line.unwrap_or(0) as u32;
-                c.message(Level::Error, "script", &e.message, &e.origin, line);
+                if !c.logged_error(&e.message) {
+                    let line = e.line.unwrap_or(0) as u32;
+                    c.message(Level::Error, "script", &e.message, &e.origin, line);
+                }
             }
-            let _ = g.stop_log();
+            let _ = g.stop_capture();
             Err(e)
         }
     }
@@ -341,7 +365,7 @@ fn build_engine(
         if let Ok(mut g) = slot.try_borrow_mut() {
             if let Some(c) = g.as_mut() {
                 let line = pos.line().unwrap_or(0) as u32;
-                c.message(Level::Debug, "script", s, "", line);
+                c.message(Level::Debug, "script", s, _source.unwrap_or(""), line);
             }
         }
     });

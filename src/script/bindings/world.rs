@@ -5,11 +5,12 @@
 
 use super::controller::with_controller;
 use super::controller::SharedCell;
+use super::tasks;
 use super::{fail, float_array, lift, num, num_vec, Fallible};
 use crate::controller::CollisionMode;
+use crate::geometry::{PlacedShape, Shape};
 use crate::math::{Pose, Real, Vec3};
-use crate::model::{Geometry, PlacedGeometry};
-use crate::world::{Object, Owner, ShapeSpec};
+use crate::world::{Object, Owner};
 use rhai::{Array, Dynamic, Engine, Map};
 
 fn vec3(v: &Vec3) -> Array {
@@ -32,7 +33,7 @@ fn size_of(v: &Dynamic) -> Fallible<Vec3> {
 /// One tool shape from a script map: `#{ shape: "box", size: [x, y, z], pose: p }`,
 /// `#{ shape: "sphere", radius }`, `#{ shape: "cylinder" | "capsule", radius, height }`;
 /// `pose` (flange frame, default identity) optional; metres.
-fn tool_shape(i: usize, v: &Dynamic) -> Fallible<PlacedGeometry> {
+fn tool_shape(i: usize, v: &Dynamic) -> Fallible<PlacedShape> {
     let what = format!("tool shape {i}");
     let m = v
         .read_lock::<Map>()
@@ -70,19 +71,19 @@ fn tool_shape(i: usize, v: &Dynamic) -> Fallible<PlacedGeometry> {
     };
     let geometry =
         match kind.as_str() {
-            "box" => Geometry::Box {
+            "box" => Shape::Box {
                 size: size_of(m.get("size").ok_or_else(|| {
                     fail(format!("{what}: a box needs `size: [x, y, z]` (metres)"))
                 })?)?,
             },
-            "sphere" => Geometry::Sphere {
+            "sphere" => Shape::Sphere {
                 radius: get("radius")?,
             },
-            "cylinder" => Geometry::Cylinder {
+            "cylinder" => Shape::Cylinder {
                 radius: get("radius")?,
                 height: get("height")?,
             },
-            _ => Geometry::Capsule {
+            _ => Shape::Capsule {
                 radius: get("radius")?,
                 height: get("height")?,
             },
@@ -95,31 +96,31 @@ fn tool_shape(i: usize, v: &Dynamic) -> Fallible<PlacedGeometry> {
             ))
         })?,
     };
-    Ok(PlacedGeometry {
+    Ok(PlacedShape {
         frame_from_shape,
-        geometry,
+        shape: geometry,
     })
 }
 
 /// A robot shape as a script map: `#{ body, shape, pose, generated }` plus its dimensions.
-fn shape_map(name: &str, frame_from_shape: &Pose, shape: &ShapeSpec, generated: bool) -> Map {
+fn shape_map(name: &str, frame_from_shape: &Pose, shape: &Shape, generated: bool) -> Map {
     let mut m = Map::new();
     m.insert("body".into(), Dynamic::from(name.to_string()));
     m.insert("shape".into(), Dynamic::from(shape.kind().to_string()));
     m.insert("pose".into(), Dynamic::from(*frame_from_shape));
     m.insert("generated".into(), Dynamic::from(generated));
     match shape {
-        ShapeSpec::Box { size } => {
+        Shape::Box { size } => {
             m.insert("size".into(), Dynamic::from(vec3(size)));
         }
-        ShapeSpec::Sphere { radius } => {
+        Shape::Sphere { radius } => {
             m.insert("radius".into(), Dynamic::from(*radius));
         }
-        ShapeSpec::Cylinder { radius, height } | ShapeSpec::Capsule { radius, height } => {
+        Shape::Cylinder { radius, height } | Shape::Capsule { radius, height } => {
             m.insert("radius".into(), Dynamic::from(*radius));
             m.insert("height".into(), Dynamic::from(*height));
         }
-        ShapeSpec::Mesh {
+        Shape::Mesh {
             vertices,
             triangles,
         } => {
@@ -135,6 +136,24 @@ fn shape_map(name: &str, frame_from_shape: &Pose, shape: &ShapeSpec, generated: 
     }
     m
 }
+
+/// Runs `f` on the cell with the current robot's name (created on first use), then runs
+/// motion it planned (a blend completed) on the clock.
+fn with_cell<T>(
+    c: &SharedCell,
+    f: impl FnOnce(&mut crate::cell::Cell, &str) -> Fallible<T>,
+) -> Fallible<T> {
+    let r = {
+        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+        let name = g.robot_name()?;
+        f(&mut g.cell, &name)
+    };
+    tasks::settle(c, None)?;
+    r
+}
+
+/// How far (m) from the TCP an object's surface may be for `attach` to take it.
+pub const ATTACH_REACH: Real = 0.1;
 
 pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
@@ -184,28 +203,37 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
     let c = cell.clone();
     engine.register_fn("load_scene", move |file: &str| -> Fallible<rhai::INT> {
-        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
+        let path = c
+            .try_borrow()
+            .map_err(|_| fail("controller busy"))?
+            .program_file(file)?;
         let world = lift(crate::world::load_scene(&path))?;
         let n = world.len();
-        lift(lift(g.controller()?.world_mut())?.extend(world))?;
+        with_cell(&c, |cell, _| {
+            for o in world.objects() {
+                lift(cell.add_object(o.clone()))?;
+            }
+            Ok(())
+        })?;
         Ok(n as rhai::INT)
     });
     let add = |cell: &SharedCell,
                name: &'static str,
                engine: &mut Engine,
-               make: fn(&Dynamic, Option<&Dynamic>) -> Fallible<ShapeSpec>| {
+               make: fn(&Dynamic, Option<&Dynamic>) -> Fallible<Shape>| {
         let c = cell.clone();
         engine.register_fn(
             name,
             move |obj: &str, pose: Pose, a: Dynamic| -> Fallible<()> {
                 let shape = make(&a, None)?;
-                with_controller!(c, |ctl| lift(lift(ctl.world_mut())?.add(Object {
-                    name: obj.to_string(),
-                    shape,
-                    frame: "world".into(),
-                    world_from_object: pose,
-                })))
+                with_cell(&c, |cell, _| {
+                    lift(cell.add_object(Object {
+                        name: obj.to_string(),
+                        shape,
+                        frame: "world".into(),
+                        world_from_object: pose,
+                    }))
+                })
             },
         );
         let c = cell.clone();
@@ -213,33 +241,35 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             name,
             move |obj: &str, pose: Pose, a: Dynamic, b: Dynamic| -> Fallible<()> {
                 let shape = make(&a, Some(&b))?;
-                with_controller!(c, |ctl| lift(lift(ctl.world_mut())?.add(Object {
-                    name: obj.to_string(),
-                    shape,
-                    frame: "world".into(),
-                    world_from_object: pose,
-                })))
+                with_cell(&c, |cell, _| {
+                    lift(cell.add_object(Object {
+                        name: obj.to_string(),
+                        shape,
+                        frame: "world".into(),
+                        world_from_object: pose,
+                    }))
+                })
             },
         );
     };
     add(&cell, "add_box", engine, |a, _| {
-        Ok(ShapeSpec::Box { size: size_of(a)? })
+        Ok(Shape::Box { size: size_of(a)? })
     });
     add(&cell, "add_sphere", engine, |a, _| {
-        Ok(ShapeSpec::Sphere {
+        Ok(Shape::Sphere {
             radius: num(a, "radius")?,
         })
     });
     add(&cell, "add_cylinder", engine, |a, b| {
         let b = b.ok_or_else(|| fail("add_cylinder(name, pose, radius, height)"))?;
-        Ok(ShapeSpec::Cylinder {
+        Ok(Shape::Cylinder {
             radius: num(a, "radius")?,
             height: num(b, "height")?,
         })
     });
     add(&cell, "add_capsule", engine, |a, b| {
         let b = b.ok_or_else(|| fail("add_capsule(name, pose, radius, height)"))?;
-        Ok(ShapeSpec::Capsule {
+        Ok(Shape::Capsule {
             radius: num(a, "radius")?,
             height: num(b, "height")?,
         })
@@ -248,29 +278,24 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     engine.register_fn(
         "move_object",
         move |obj: &str, pose: Pose| -> Fallible<()> {
-            with_controller!(c, |ctl| lift(lift(ctl.world_mut())?.move_object(obj, pose)))
+            with_cell(&c, |cell, _| lift(cell.move_object(obj, pose)))
         },
     );
     let c = cell.clone();
     engine.register_fn("remove_object", move |obj: &str| -> Fallible<()> {
-        with_controller!(c, |ctl| {
-            lift(lift(ctl.world_mut())?.remove(obj))?;
-            Ok(())
-        })
+        with_cell(&c, |cell, _| lift(cell.remove_object(obj)))
     });
     let c = cell.clone();
     engine.register_fn("objects", move || -> Fallible<Array> {
-        with_controller!(c, |ctl| Ok(ctl
-            .world()
-            .map(|w| w.names().into_iter().map(Dynamic::from).collect())
-            .unwrap_or_default()))
+        with_cell(&c, |cell, _| {
+            let mut names = cell.world().map(|w| w.names()).unwrap_or_default();
+            names.extend(cell.carried().names());
+            Ok(names.into_iter().map(Dynamic::from).collect())
+        })
     });
     let c = cell.clone();
     engine.register_fn("object_pose", move |obj: &str| -> Fallible<Pose> {
-        with_controller!(c, |ctl| {
-            let w = ctl.world().ok_or_else(|| fail("the cell is empty"))?;
-            Ok(lift(w.object(obj))?.world_from_object)
-        })
+        with_cell(&c, |cell, _| lift(cell.object_pose(obj)))
     });
     let c = cell.clone();
     engine.register_fn("clearance", move || -> Fallible<Dynamic> {
@@ -326,13 +351,44 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
     let c = cell.clone();
     engine.register_fn("attach", move |obj: &str| -> Fallible<()> {
-        with_controller!(c, |ctl| lift(ctl.attach(obj)))
+        with_controller!(c, |ctl| lift(ctl.flush()))?;
+        with_cell(&c, |cell, robot| {
+            // The object must be within reach of the tool: its surface at most
+            // ATTACH_REACH from the TCP.
+            let r = lift(cell.robot_mut(robot))?;
+            let tcp = r.controller.shown_tcp();
+            let p = tcp.translation.vector;
+            let d = cell
+                .carried()
+                .distance_to_object(obj, &p)
+                .or_else(|| cell.world().and_then(|w| w.distance_to_object(obj, &p)));
+            match d {
+                Some(d) if d > ATTACH_REACH => {
+                    let at = lift(cell.object_pose(obj))?.translation.vector;
+                    Err(fail(format!(
+                        "attach({obj:?}): {obj} is {:.1} mm from the TCP (its centre at ({:.1}, {:.1}, {:.1}) mm, the TCP at ({:.1}, {:.1}, {:.1}) mm), farther than {:.0} mm: move the tool to it first",
+                        d * 1e3,
+                        at.x * 1e3,
+                        at.y * 1e3,
+                        at.z * 1e3,
+                        p.x * 1e3,
+                        p.y * 1e3,
+                        p.z * 1e3,
+                        ATTACH_REACH * 1e3
+                    )))
+                }
+                _ => lift(cell.grip(robot, obj)),
+            }
+        })
     });
     let c = cell;
     engine.register_fn("detach", move || -> Fallible<Dynamic> {
-        with_controller!(c, |ctl| Ok(match lift(ctl.detach())? {
-            Some(n) => Dynamic::from(n),
-            None => Dynamic::UNIT,
-        }))
+        with_controller!(c, |ctl| lift(ctl.flush()))?;
+        with_cell(&c, |cell, robot| {
+            Ok(match lift(cell.release(robot))? {
+                Some(n) => Dynamic::from(n),
+                None => Dynamic::UNIT,
+            })
+        })
     });
 }
