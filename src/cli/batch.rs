@@ -129,11 +129,14 @@ impl Output {
     }
 }
 
+/// A running job: its index, when it started, its output so far.
+type RunningJob = (usize, Instant, Arc<Mutex<Output>>);
+
 /// A worker's state as the supervisor sees it.
 #[derive(Default)]
 struct Worker {
     /// The job it runs and when it started it.
-    running: Mutex<Option<(usize, Instant, Arc<Mutex<Output>>)>>,
+    running: Mutex<Option<RunningJob>>,
     /// Set by the supervisor: the worker's current job has been reported; it must exit.
     abandoned: AtomicBool,
     /// Set by the worker when it has exited.
