@@ -68,7 +68,11 @@ let ur5 = load_robot("ur5");
 let far = pose(3.0, 0.0, 0.0);
 let e = message_of(|| ur5.ik(far));
 let a23 = 0.425 + 0.39225;
-assert(e.contains(`beyond the reach of ur5 (max ${fixed(a23, 2)} m)`), e);
+// a2 + a3 = 817.25 mm sits on a rounding tie at one decimal: compare the number, not its digits.
+assert(e.contains("beyond the reach of ur5 (max ") && e.ends_with(" mm)"), e);
+let at = e.index_of("(max ") + 5;
+let max_mm = e.sub_string(at, e.len() - 4 - at).parse_float();
+assert(abs(max_mm - a23 * 1000.0) <= 0.05 + 1e-9, `max ${max_mm} mm vs a2 + a3 = ${a23 * 1000.0} mm`);
 let start = e.index_of("target is ") + 10;
 let miss_mm = e.sub_string(start, e.index_of(" mm") - start).parse_float();
 let all_links = 0.089159 + 0.425 + 0.39225 + 0.10915 + 0.09465 + 0.0823;

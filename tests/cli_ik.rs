@@ -366,7 +366,13 @@ fn ik_takes_a_position_and_yaw_pitch_roll_in_the_robot_files_units() {
         "--json",
     ]);
     let by_xyz = json_of(&[
-        "ik", "ur5", "--xyz", "400,100,300", "--ypr", "0,180,0", "--json",
+        "ik",
+        "ur5",
+        "--xyz",
+        "400,100,300",
+        "--ypr",
+        "0,180,0",
+        "--json",
     ]);
     let (a, b) = (solutions(&by_matrix), solutions(&by_xyz));
     assert_eq!(a.len(), b.len());
@@ -377,11 +383,18 @@ fn ik_takes_a_position_and_yaw_pitch_roll_in_the_robot_files_units() {
     let o = robosim(&["ik", "planar_2r", "--xyz", "1.2,0.5,0"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
-    assert!(text.starts_with("target x = 1.2 m, y = 0.5 m, z = 0 m"), "{text}");
+    assert!(
+        text.starts_with("target x = 1.2 m, y = 0.5 m, z = 0 m"),
+        "{text}"
+    );
     // A wrong count names the flag and the unit.
     let o = robosim(&["ik", "ur5", "--xyz", "400,100"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--xyz takes 3 values in mm"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--xyz takes 3 values in mm"),
+        "{}",
+        stderr(&o)
+    );
     // Not both forms at once.
     let o = robosim(&["ik", "ur5", "--xyz", "400,100,300", "--pose-json", "[]"]);
     assert_eq!(o.status.code(), Some(2));

@@ -51,7 +51,12 @@ fn ur5(input: &str) -> Output {
     )
 }
 
-fn script(src: &str) -> (Vec<String>, Result<robosim::script::RunReport, robosim::script::ScriptError>) {
+fn script(
+    src: &str,
+) -> (
+    Vec<String>,
+    Result<robosim::script::RunReport, robosim::script::ScriptError>,
+) {
     run_script(src, "first_hour.rhai", &ScriptOptions::default())
 }
 
@@ -65,14 +70,19 @@ fn a_jog_of_five_radians_warns_with_degrees_and_the_deg_form() {
         "{text}"
     );
     assert!(text.contains("write jog_joint(2, deg(5))"), "{text}");
-    assert_eq!(text.matches("warning:").count(), 1, "deg(5) is plausible: {text}");
+    assert_eq!(
+        text.matches("warning:").count(),
+        1,
+        "deg(5) is plausible: {text}"
+    );
     // A target beyond a full turn (7 rad = 401.07°) warns too, also when the limits then stop
     // it (the UR5's are ±360°) ...
-    let (lines, r) = script(
-        "use_robot(\"ur5\"); move_joints([7, deg(-90), deg(90), deg(-90), deg(-90), 0]);",
-    );
+    let (lines, r) =
+        script("use_robot(\"ur5\"); move_joints([7, deg(-90), deg(90), deg(-90), deg(-90), 0]);");
     assert!(
-        r.unwrap_err().message.starts_with("move_joints: joint shoulder_pan would be at 401.0705°"),
+        r.unwrap_err()
+            .message
+            .starts_with("move_joints: joint shoulder_pan would be at 401.0705°"),
         "{lines:?}"
     );
     assert!(
@@ -93,9 +103,16 @@ fn a_jog_of_five_radians_warns_with_degrees_and_the_deg_form() {
         robot: Some(file),
         ..Default::default()
     };
-    let (lines, r) = run_script("move_joints([7]);\nprint(`at ${joints()[0]}`);", "t.rhai", &opts);
+    let (lines, r) = run_script(
+        "move_joints([7]);\nprint(`at ${joints()[0]}`);",
+        "t.rhai",
+        &opts,
+    );
     r.unwrap();
-    assert!(lines[0].starts_with("warning: move_joints: joint 1 (table) target 7 rad = 401.07°"), "{lines:?}");
+    assert!(
+        lines[0].starts_with("warning: move_joints: joint 1 (table) target 7 rad = 401.07°"),
+        "{lines:?}"
+    );
     assert_eq!(lines[1], "at 7.0");
     // A taught point or a named configuration is deliberate: no warning.
     let (lines, r) = script("use_robot(\"ur5\"); move_ptp(\"home\"); move_ptp(\"zero\");");
@@ -125,7 +142,10 @@ fn errors_name_the_command_typed_and_one_unit_per_quantity() {
     assert!(!line.contains(" m)"), "{line}");
     // The relative moves of a script, too.
     let (_, r) = script("use_robot(\"ur5\"); move_ptp_rel([10, 0, 0, 0, 0, 0]);");
-    assert!(r.unwrap_err().message.starts_with("move_ptp_rel: joint shoulder_pan"));
+    assert!(r
+        .unwrap_err()
+        .message
+        .starts_with("move_ptp_rel: joint shoulder_pan"));
 }
 
 #[test]
@@ -134,8 +154,14 @@ fn the_repl_starts_where_a_first_jog_lin_works_and_home_is_a_target() {
     let out = ur5("print(`start ${joints().map(|q| to_deg(q))}`)\njog_lin(\"z\", mm(10))\nmove_ptp(\"home\")\nprint(`home ${joints().map(|q| to_deg(q))}`)\n");
     assert!(out.status.success(), "{}{}", stdout(&out), stderr(&out));
     let text = stdout(&out);
-    assert!(text.contains("start [0.0, -90.0, 90.0, -90.0, -90.0, 0.0]"), "{text}");
-    assert!(text.contains("home [0.0, -90.0, 0.0, -90.0, 0.0, 0.0]"), "{text}");
+    assert!(
+        text.contains("start [0.0, -90.0, 90.0, -90.0, -90.0, 0.0]"),
+        "{text}"
+    );
+    assert!(
+        text.contains("home [0.0, -90.0, 0.0, -90.0, 0.0, 0.0]"),
+        "{text}"
+    );
     // `robosim run` keeps starting at home.
     let (lines, r) = script("use_robot(\"ur5\"); print(`${joints().map(|q| to_deg(q))}`);");
     r.unwrap();
@@ -153,15 +179,26 @@ fn after_a_failed_move_the_repl_shows_where_the_robot_is() {
     assert!(err.contains("jog_lin: target unreachable"), "{err}");
     let status: Vec<&str> = text.lines().filter(|l| l.starts_with("q [")).collect();
     assert_eq!(status.len(), 2, "a status line after each error: {text}");
-    assert!(!status[0].starts_with("q [0.00, -90.00, 90.00, -90.00, -90.00, 0.00]"), "{text}");
+    assert!(
+        !status[0].starts_with("q [0.00, -90.00, 90.00, -90.00, -90.00, 0.00]"),
+        "{text}"
+    );
     assert_eq!(status[0], status[1], "{text}");
 }
 
 #[test]
 fn typos_suggest_the_command_meant() {
-    let e = |src: &str| script(&format!("use_robot(\"ur5\");\n{src}")).1.unwrap_err().message;
+    let e = |src: &str| {
+        script(&format!("use_robot(\"ur5\");\n{src}"))
+            .1
+            .unwrap_err()
+            .message
+    };
     let m = e("move_ln(\"home\");");
-    assert!(m.starts_with("function not found: move_ln (string); did you mean `move_lin`?"), "{m}");
+    assert!(
+        m.starts_with("function not found: move_ln (string); did you mean `move_lin`?"),
+        "{m}"
+    );
     assert!(!m.contains("ImmutableString"), "{m}");
     for (typed, ours) in [
         ("movej", "move_ptp"),
@@ -172,11 +209,19 @@ fn typos_suggest_the_command_meant() {
         ("LIN", "move_lin"),
     ] {
         let m = e(&format!("{typed}(\"home\");"));
-        assert!(m.contains(&format!("did you mean `{ours}` (robosim's name for {typed})?")), "{m}");
+        assert!(
+            m.contains(&format!(
+                "did you mean `{ours}` (robosim's name for {typed})?"
+            )),
+            "{m}"
+        );
     }
     // A bare taught point name: the string form, with the call it was typed in.
     let m = e("teach(\"P1\");\nmove_lin(P1);");
-    assert!(m.starts_with("Variable not found: P1: did you mean move_lin(\"P1\")?"), "{m}");
+    assert!(
+        m.starts_with("Variable not found: P1: did you mean move_lin(\"P1\")?"),
+        "{m}"
+    );
     let m = e("move_ptp(home);");
     assert!(m.contains("did you mean move_ptp(\"home\")?"), "{m}");
     // help() with no argument lists the commands.
@@ -194,7 +239,10 @@ fn numbers_for_people_are_rounded_and_values_stay_exact() {
         "let t = 17.979999999999816;\nprint(`cycle time ${fmt(t, 2)} s`);\nprint(fmt([-0.001, 1.5], 2));\nprint(`${round_to(t, 2) == 17.98} ${t == 17.979999999999816}`);",
     );
     r.unwrap();
-    assert_eq!(lines, vec!["cycle time 17.98 s", "[0.00, 1.50]", "true true"]);
+    assert_eq!(
+        lines,
+        vec!["cycle time 17.98 s", "[0.00, 1.50]", "true true"]
+    );
     // The shipped example prints its cycle time for people.
     let out = Command::new(env!("CARGO_BIN_EXE_robosim"))
         .args(["run", "scripts/pick_place.rhai"])
@@ -202,14 +250,27 @@ fn numbers_for_people_are_rounded_and_values_stay_exact() {
         .output()
         .unwrap();
     let text = stdout(&out);
-    let line = text.lines().find(|l| l.starts_with("pick and place:")).unwrap();
-    let secs: Vec<&str> = line.split_whitespace().filter(|w| w.contains('.')).collect();
-    assert!(secs.iter().all(|w| w.trim_start_matches('(').split('.').nth(1).unwrap().len() == 2), "{line}");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("pick and place:"))
+        .unwrap();
+    let secs: Vec<&str> = line
+        .split_whitespace()
+        .filter(|w| w.contains('.'))
+        .collect();
+    assert!(
+        secs.iter()
+            .all(|w| w.trim_start_matches('(').split('.').nth(1).unwrap().len() == 2),
+        "{line}"
+    );
     // where() in the REPL: degrees and millimetres like the status line, the time in s; the
     // map itself keeps radians (printed by the script).
     let out = ur5("where()\nprint(where().joints[1] == deg(-90))\n");
     let text = stdout(&out);
-    assert!(text.contains("q [0.00, -90.00, 90.00, -90.00, -90.00, 0.00]°  tcp ("), "{text}");
+    assert!(
+        text.contains("q [0.00, -90.00, 90.00, -90.00, -90.00, 0.00]°  tcp ("),
+        "{text}"
+    );
     assert!(text.contains(" t 0.000 s"), "{text}");
     assert!(text.contains("true"), "{text}");
     assert!(!text.contains("-0.00"), "{text}");
@@ -229,10 +290,19 @@ fn a_tool_without_shapes_in_a_cell_is_reported_once_with_a_default_shape() {
     r.unwrap();
     let warnings: Vec<&String> = lines.iter().filter(|l| l.starts_with("warning:")).collect();
     assert_eq!(warnings.len(), 1, "{lines:?}");
-    assert!(warnings[0].contains("no collision shapes, but its TCP is 150.00 mm from the flange"), "{lines:?}");
-    assert!(warnings[0].contains("set_tool(tool(), default_tool_shapes())"), "{lines:?}");
+    assert!(
+        warnings[0].contains("no collision shapes, but its TCP is 150.00 mm from the flange"),
+        "{lines:?}"
+    );
+    assert!(
+        warnings[0].contains("set_tool(tool(), default_tool_shapes())"),
+        "{lines:?}"
+    );
     // One cylinder, 20 mm radius, flange to TCP (150 mm).
-    assert!(lines.contains(&"1 cylinder 0.02 0.15".to_string()), "{lines:?}");
+    assert!(
+        lines.contains(&"1 cylinder 0.02 0.15".to_string()),
+        "{lines:?}"
+    );
     // Without a cell nothing is checked and nothing is said.
     let (lines, r) = script("use_robot(\"ur5\"); set_tool(pose(0, 0, 0.15)); move_ptp(\"zero\");");
     r.unwrap();
@@ -258,12 +328,20 @@ fn a_saved_program_reads_like_one_a_person_wrote_and_still_replays() {
     // The start (ready, since home is singular), the jog in degrees, points by name, the
     // blended move with its zone.
     assert!(prog.contains("move_ptp(\"ready\");"), "{prog}");
-    assert!(prog.contains("move_ptp([deg(15), deg(-90), deg(90), deg(-90), deg(-90), deg(0)]);"), "{prog}");
-    assert!(prog.contains("move_lin(\"P1\", #{ zone: mm(20) });"), "{prog}");
+    assert!(
+        prog.contains("move_ptp([deg(15), deg(-90), deg(90), deg(-90), deg(-90), deg(0)]);"),
+        "{prog}"
+    );
+    assert!(
+        prog.contains("move_lin(\"P1\", #{ zone: mm(20) });"),
+        "{prog}"
+    );
     assert!(prog.contains("move_ptp(\"P2\");"), "{prog}");
     // No 17-digit radians anywhere.
     assert!(
-        !prog.split(|c: char| !(c.is_ascii_digit() || c == '.')).any(|w| w.len() > 16),
+        !prog
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .any(|w| w.len() > 16),
         "{prog}"
     );
     // `robosim run` replays it: its own final assertions (1e-9) pass.
@@ -272,7 +350,12 @@ fn a_saved_program_reads_like_one_a_person_wrote_and_still_replays() {
         .current_dir(dir.path())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}{}\n{prog}", stdout(&out), stderr(&out));
+    assert!(
+        out.status.success(),
+        "{}{}\n{prog}",
+        stdout(&out),
+        stderr(&out)
+    );
 }
 
 #[test]
@@ -300,7 +383,10 @@ fn a_kinematics_only_robot_file_needs_no_speeds_until_it_moves() {
     let (_, r) = run_script("move_joints([0.1, 0.0]);", "k.rhai", &opts);
     let m = r.unwrap_err().message;
     assert!(m.starts_with("move_joints: arm cannot move"), "{m}");
-    assert!(m.contains("joint a (max_velocity and max_acceleration)"), "{m}");
+    assert!(
+        m.contains("joint a (max_velocity and max_acceleration)"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -310,7 +396,8 @@ fn robot_names_resolve_and_unknown_ones_list_the_robots() {
         .unwrap()
         .filter_map(|e| {
             let p = e.unwrap().path();
-            (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+            (p.extension()? == "toml")
+                .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
         })
         .collect();
     names.sort();
@@ -326,19 +413,31 @@ fn robot_names_resolve_and_unknown_ones_list_the_robots() {
     // `repl --robot ur5` takes a name, from any directory (the robots directory of the
     // checkout robosim was built from).
     let dir = tempfile::tempdir().unwrap();
-    let out = repl(dir.path(), &["--robot", "ur5"], "print(`robot ${robot().name}`)\n");
+    let out = repl(
+        dir.path(),
+        &["--robot", "ur5"],
+        "print(`robot ${robot().name}`)\n",
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(stdout(&out).contains("robot ur5"), "{}", stdout(&out));
     let out = repl(dir.path(), &["--robot", "ur6"], "");
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("no robot named \"ur6\""), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("no robot named \"ur6\""),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
 fn run_checks_the_robot_file_before_the_script_starts() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("bad.toml"), "[robot]\nname = \"x\"\n").unwrap();
-    std::fs::write(dir.path().join("p.rhai"), "print(\"started\");\nmove_joints([0]);\n").unwrap();
+    std::fs::write(
+        dir.path().join("p.rhai"),
+        "print(\"started\");\nmove_joints([0]);\n",
+    )
+    .unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_robosim"))
         .args(["run", "p.rhai", "--robot", "bad.toml"])
         .current_dir(dir.path())

@@ -791,7 +791,11 @@ fn quaternions_from_rotations_and_slerp_are_canonical_as_scipy_returns_them() {
             let got = quat_to_wxyz(&slerp(&q1, &q2, t));
             let want = canonical_wxyz(array::<4>(&quats[k]));
             for (a, b) in got.iter().zip(&want) {
-                assert!((a - b).abs() < TOL, "{} t = {t}: {got:?} vs {want:?}", id(case));
+                assert!(
+                    (a - b).abs() < TOL,
+                    "{} t = {t}: {got:?} vs {want:?}",
+                    id(case)
+                );
             }
         }
     }

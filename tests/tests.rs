@@ -7,6 +7,8 @@ mod util;
 mod cli;
 // Every script under scripts/ runs and passes.
 mod scripts;
+// `check` at scale: parallel jobs, shards, JUnit/JSONL reports, timeouts, manifests.
+mod check_batch;
 // FK, rotations, slerp and transforms against the independent reference data.
 mod reference;
 // Property tests: matrix ↔ quaternion ↔ axis-angle ↔ every Euler sequence, poses.
@@ -25,8 +27,15 @@ mod controller;
 mod motion;
 // The robot cell: distances against hand-computed geometry, checks along motions, gripping.
 mod world;
-// MCAP recording: read-back, determinism, errors, Ctrl-C, hard kill and `log recover`.
+// The living cell: several robots on one clock, signals, waits, triggers, determinism.
+mod cell;
+// MCAP recording: read-back, strict schema validation, CRCs, determinism, errors, Ctrl-C,
+// hard kill and `log recover`, the recording's defects.
 mod log;
+// Strict protobuf validation of recorded messages against the schema in the file.
+mod proto_check;
+// The live Foxglove view: a real WebSocket client against `run --live` and `repl --live`.
+mod live;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
 mod repl;
 // A newcomer's first hour: implausible units warned, errors naming the typed command,

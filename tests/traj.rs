@@ -99,7 +99,12 @@ fn a_number_of_steps_means_what_it_means_in_the_toolbox() {
     close(j.qdd[2][0], 0.0, 1e-13, "qdd half way");
     let tau = 0.5 - 3f64.sqrt() / 6.0;
     let q = traj::quintic(0.0, 2.0, &Times::At(vec![tau, 1.0]), 0.0, 0.0).unwrap();
-    close(q.qdd[0], 10.0 * 3f64.sqrt() / 3.0 * 2.0, 1e-12, "peak acceleration");
+    close(
+        q.qdd[0],
+        10.0 * 3f64.sqrt() / 3.0 * 2.0,
+        1e-12,
+        "peak acceleration",
+    );
     // trapezoidal(q0, q1, n): steps 0 … n−1, so T = n − 1 = 4; V = 1.5·Δ/T = 0.75; blends of
     // T − Δ/V = 4/3 at V/t_b = 0.5625 per step².
     let (s, blend, v) = traj::trapezoidal(0.0, 2.0, &Times::Steps(5), None).unwrap();
@@ -112,7 +117,12 @@ fn a_number_of_steps_means_what_it_means_in_the_toolbox() {
     close(s.q[4], 2.0, 1e-15, "the end");
     // mtraj with the quintic uses steps too (RTB's quintic, not jtraj's normalised time).
     let m = traj::mtraj(Shape::Quintic, &[0.0], &[4.0], &Times::Steps(5)).unwrap();
-    close(m.qd[2][0], 15.0 / 8.0 * 4.0 / 4.0, 1e-14, "mtraj quintic per step");
+    close(
+        m.qd[2][0],
+        15.0 / 8.0 * 4.0 / 4.0,
+        1e-14,
+        "mtraj quintic per step",
+    );
 }
 
 /// `T0 · (ΔT)` with a translation Δp and a rotation about the world z axis by `angle`.
@@ -153,13 +163,13 @@ fn ctraj_is_a_straight_line_timed_by_a_trapezoid() {
     }
     // Velocities are the derivative of the positions: central differences at the samples
     // inside the phases (a quadratic there, so the difference is exact to rounding).
-    for k in 1..times.len() - 1 {
-        let u = times[k] / tf;
+    for (k, &t) in times.iter().enumerate().take(times.len() - 1).skip(1) {
+        let u = t / tf;
         if ((u - 1.0 / 3.0).abs() < 0.03) || ((u - 2.0 / 3.0).abs() < 0.03) {
             continue;
         }
         let d = (c.pose[k + 1].translation.vector - c.pose[k - 1].translation.vector) / 0.1;
-        assert!((d - c.velocity[k]).norm() < 1e-12, "t = {}", times[k]);
+        assert!((d - c.velocity[k]).norm() < 1e-12, "t = {t}");
     }
     // A number of steps: s over the steps 0 … n−1 (velocities per step).
     let c = traj::ctraj(&t0, &t1, &Times::Steps(11)).unwrap();
@@ -195,9 +205,16 @@ fn the_script_functions_return_the_samples() {
     assert_eq!(lines, vec!["ok"]);
     let (_, r) = run_script("jtraj([0], [1], 1);", "t.rhai", &Default::default());
     assert!(r.unwrap_err().message.contains("at least 2"));
-    let (_, r) = run_script("trapezoidal(0, 1, 5, #{ v: 0.1 });", "t.rhai", &Default::default());
+    let (_, r) = run_script(
+        "trapezoidal(0, 1, 5, #{ v: 0.1 });",
+        "t.rhai",
+        &Default::default(),
+    );
     let m = r.unwrap_err().message;
-    assert!(m.starts_with("trapezoidal: cruise speed 0.1 is outside"), "{m}");
+    assert!(
+        m.starts_with("trapezoidal: cruise speed 0.1 is outside"),
+        "{m}"
+    );
 }
 
 /// Central first and second differences of recorded joint `i` at sample `k`.
@@ -211,8 +228,11 @@ fn differences(q: &[Vec<Real>], k: usize, i: usize, dt: Real) -> (Real, Real) {
 /// The UR5 at a regular working pose, recording.
 fn ur5() -> Controller {
     let mut c = Controller::new(robot("ur5"));
-    c.move_joints(&[0.3, -1.9, 1.9, -1.57, -1.57, 0.0], &MoveOptions::default())
-        .unwrap();
+    c.move_joints(
+        &[0.3, -1.9, 1.9, -1.57, -1.57, 0.0],
+        &MoveOptions::default(),
+    )
+    .unwrap();
     c.set_recording(true);
     c
 }
@@ -244,7 +264,10 @@ fn a_ptp_records_its_profile_rates_without_the_half_cycle_lag() {
         }
     }
     assert!(checked > r.len() / 2, "{checked} of {}", r.len());
-    assert!(lagging > 10, "the test must be able to see a lag ({lagging})");
+    assert!(
+        lagging > 10,
+        "the test must be able to see a lag ({lagging})"
+    );
     // It ends at rest, exactly.
     assert!(r.last().unwrap().qd.iter().all(|v| *v == 0.0));
 }
@@ -252,8 +275,12 @@ fn a_ptp_records_its_profile_rates_without_the_half_cycle_lag() {
 #[test]
 fn a_lin_records_the_joint_rates_of_its_path() {
     let mut c = ur5();
-    c.move_lin_rel(&translation(0.0, 0.0, -0.15), RelFrame::Base, &MoveOptions::default())
-        .unwrap();
+    c.move_lin_rel(
+        &translation(0.0, 0.0, -0.15),
+        RelFrame::Base,
+        &MoveOptions::default(),
+    )
+    .unwrap();
     let r = c.recorded();
     let dt = c.interpolation_cycle();
     let q: Vec<Vec<Real>> = r.iter().map(|s| s.q.clone()).collect();
@@ -263,19 +290,21 @@ fn a_lin_records_the_joint_rates_of_its_path() {
     let mut worst: Real = 0.0;
     let mut lag: Real = 0.0;
     for k in 2..r.len() - 2 {
-        let same_phase =
-            (0..6).all(|i| (r[k - 2].qdd[i] - r[k + 2].qdd[i]).abs() < 0.05);
+        let same_phase = (0..6).all(|i| (r[k - 2].qdd[i] - r[k + 2].qdd[i]).abs() < 0.05);
         if !same_phase {
             continue;
         }
-        for i in 0..6 {
-            let v = (-q[k + 2][i] + 8.0 * q[k + 1][i] - 8.0 * q[k - 1][i] + q[k - 2][i])
-                / (12.0 * dt);
-            worst = worst.max((r[k].qd[i] - v).abs());
-            lag = lag.max(((q[k][i] - q[k - 1][i]) / dt - r[k].qd[i]).abs());
+        for (i, &qd) in r[k].qd.iter().enumerate().take(6) {
+            let v =
+                (-q[k + 2][i] + 8.0 * q[k + 1][i] - 8.0 * q[k - 1][i] + q[k - 2][i]) / (12.0 * dt);
+            worst = worst.max((qd - v).abs());
+            lag = lag.max(((q[k][i] - q[k - 1][i]) / dt - qd).abs());
         }
     }
-    assert!(worst < 1e-6, "recorded qd vs five-point differences: {worst:.2e}");
+    assert!(
+        worst < 1e-6,
+        "recorded qd vs five-point differences: {worst:.2e}"
+    );
     assert!(lag > 1e-3, "a backward difference lags visibly ({lag:.2e})");
     // The TCP cruises at the default LIN speed 0.25 m/s (accel 1.2 m/s²), slowed by the
     // stretch that ends the move on a cycle: T = L/v + v/a = 0.6 + 0.2083 s for L = 0.15 m,
@@ -289,10 +318,25 @@ fn a_lin_records_the_joint_rates_of_its_path() {
     // The same from the recorded rates: the TCP velocity is J·q̇ (finite differences of the
     // TCP over ±1e-6 s of the joints moving at q̇).
     let model = c.model().clone();
-    let tcp = |q: &[Real]| robosim::kinematics::tcp_pose(&model, q).unwrap().translation.vector;
+    let tcp = |q: &[Real]| {
+        robosim::kinematics::tcp_pose(&model, q)
+            .unwrap()
+            .translation
+            .vector
+    };
     let h = 1e-6;
-    let ahead: Vec<Real> = r[k].q.iter().zip(&r[k].qd).map(|(q, v)| q + h * v).collect();
-    let back: Vec<Real> = r[k].q.iter().zip(&r[k].qd).map(|(q, v)| q - h * v).collect();
+    let ahead: Vec<Real> = r[k]
+        .q
+        .iter()
+        .zip(&r[k].qd)
+        .map(|(q, v)| q + h * v)
+        .collect();
+    let back: Vec<Real> = r[k]
+        .q
+        .iter()
+        .zip(&r[k].qd)
+        .map(|(q, v)| q - h * v)
+        .collect();
     let v_rates = (tcp(&ahead) - tcp(&back)) / (2.0 * h);
     close(v_rates.norm(), 0.25 * t / (cycles * dt), 1e-7, "J·q̇");
     close(v_rates.z, -0.25 * t / (cycles * dt), 1e-7, "straight down");
@@ -305,8 +349,11 @@ fn a_blended_corner_records_the_sum_of_both_moves_rates() {
         zone: Some(0.05),
         ..Default::default()
     };
-    c.move_ptp(&Target::Joints(vec![0.8, -1.7, 1.7, -1.4, -1.4, 0.2]), &zone)
-        .unwrap();
+    c.move_ptp(
+        &Target::Joints(vec![0.8, -1.7, 1.7, -1.4, -1.4, 0.2]),
+        &zone,
+    )
+    .unwrap();
     c.move_ptp(
         &Target::Joints(vec![1.2, -1.5, 1.5, -1.2, -1.2, 0.4]),
         &MoveOptions::default(),
@@ -316,7 +363,9 @@ fn a_blended_corner_records_the_sum_of_both_moves_rates() {
     let dt = c.interpolation_cycle();
     let q: Vec<Vec<Real>> = r.iter().map(|s| s.q.clone()).collect();
     // It rounded the corner: never at rest between the start and the end.
-    assert!(r[1..r.len() - 1].iter().all(|s| s.qd.iter().any(|v| v.abs() > 1e-6)));
+    assert!(r[1..r.len() - 1]
+        .iter()
+        .all(|s| s.qd.iter().any(|v| v.abs() > 1e-6)));
     let mut checked = 0;
     for k in 1..r.len() - 1 {
         let smooth = (0..6).all(|i| (r[k - 1].qdd[i] - r[k + 1].qdd[i]).abs() < 1e-9);

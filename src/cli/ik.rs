@@ -170,8 +170,16 @@ impl FileUnits {
                 .and_then(|v| v.as_str().map(str::to_string))
         };
         FileUnits {
-            length: if get("length").as_deref() == Some("m") { "m" } else { "mm" },
-            angle: if get("angle").as_deref() == Some("rad") { "rad" } else { "deg" },
+            length: if get("length").as_deref() == Some("m") {
+                "m"
+            } else {
+                "mm"
+            },
+            angle: if get("angle").as_deref() == Some("rad") {
+                "rad"
+            } else {
+                "deg"
+            },
         }
     }
 
@@ -225,8 +233,9 @@ impl FileUnits {
 fn xyz_ypr_pose(xyz: &str, ypr: &str, units: &FileUnits) -> anyhow::Result<Pose> {
     let three = |flag: &str, s: &str, unit: &str| -> anyhow::Result<[f64; 3]> {
         let v = super::joints::parse_joints(flag, s)?;
-        <[f64; 3]>::try_from(v.as_slice())
-            .map_err(|_| anyhow::anyhow!("{flag} takes 3 values in {unit}, got {} in {s:?}", v.len()))
+        <[f64; 3]>::try_from(v.as_slice()).map_err(|_| {
+            anyhow::anyhow!("{flag} takes 3 values in {unit}, got {} in {s:?}", v.len())
+        })
     };
     let [x, y, z] = three("--xyz", xyz, units.length)?;
     let [a, b, c] = three("--ypr", ypr, units.angle)?;

@@ -4,12 +4,15 @@
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
 
+mod batch;
 mod check;
 mod fk;
 mod ik;
 mod jacobian;
 mod joints;
+mod live;
 mod log;
+mod manifest;
 mod repl;
 mod run;
 
@@ -117,6 +120,8 @@ enum Command {
         args: ScriptArgs,
         #[command(flatten)]
         log: LogArgs,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// The teach-in REPL: jog, teach, try moves, and save the session as a program.
     Repl {
@@ -128,6 +133,8 @@ enum Command {
         /// Record the session to this MCAP file (simulated time).
         #[arg(long, value_name = "FILE")]
         log: Option<PathBuf>,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// Inspect, export and repair MCAP recordings.
     Log {
@@ -140,6 +147,8 @@ enum Command {
         paths: Vec<PathBuf>,
         #[command(flatten)]
         args: ScriptArgs,
+        #[command(flatten)]
+        check: check::CheckArgs,
     },
     /// Forward kinematics: print the TCP pose for given joint values.
     Fk {
@@ -167,7 +176,12 @@ enum Command {
         xyz: Option<String>,
         /// Target orientation as yaw,pitch,roll (Rz·Ry·Rx) in the robot file's angle unit
         /// (degrees by default); default 0,0,0. Needs --xyz.
-        #[arg(long, value_name = "A,B,C", allow_hyphen_values = true, requires = "xyz")]
+        #[arg(
+            long,
+            value_name = "A,B,C",
+            allow_hyphen_values = true,
+            requires = "xyz"
+        )]
         ypr: Option<String>,
         /// Every 2π-equivalent inside the limits as its own solution (plus out-of-limit ones).
         #[arg(long)]
@@ -205,8 +219,18 @@ enum Command {
 pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { script, args, log } => {
+        Command::Run {
+            script,
+            args,
+            log,
+            live,
+        } => {
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
             let opts = robosim::script::ScriptOptions {
+                live,
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
                     joints_every: log.log_every.max(1),
@@ -217,13 +241,25 @@ pub fn run() -> anyhow::Result<ExitCode> {
             };
             run::run(&script, &opts)
         }
-        Command::Repl { args, points, log } => repl::repl(
-            robosim::script::ScriptOptions {
-                log,
-                ..args.options()?
-            },
+        Command::Repl {
+            args,
             points,
-        ),
+            log,
+            live,
+        } => {
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
+            repl::repl(
+                robosim::script::ScriptOptions {
+                    log,
+                    live,
+                    ..args.options()?
+                },
+                points,
+            )
+        }
         Command::Log { command } => match command {
             LogCommand::Info { file } => log::info(&file),
             LogCommand::Export {
@@ -234,7 +270,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             } => log::export(&file, &topic, out.as_deref()),
             LogCommand::Recover { input, output } => log::recover(&input, &output),
         },
-        Command::Check { paths, args } => check::check(&paths, &args.options()?),
+        Command::Check { paths, args, check } => check::check(&paths, &args.options()?, &check),
         Command::Fk {
             robot,
             joints,

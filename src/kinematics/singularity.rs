@@ -66,7 +66,12 @@ pub fn regular_start(model: &RobotModel, tol: Real) -> (Option<String>, Vec<Real
         .configuration("home")
         .map(|q| ("home", q))
         .into_iter()
-        .chain(model.configurations.iter().map(|(n, q)| (n.as_str(), q.as_slice())));
+        .chain(
+            model
+                .configurations
+                .iter()
+                .map(|(n, q)| (n.as_str(), q.as_slice())),
+        );
     for (name, q) in named {
         if regular(q) {
             return (Some(name.to_string()), q.to_vec());

@@ -33,8 +33,8 @@ pub use pose::{
     pose_translation, pure_rotation, transform_point, transform_vector, translation,
 };
 pub use quaternion::{
-    canonical, quat_from_axis_angle, quat_from_rotation, quat_from_wxyz, quat_to_wxyz, rotation_from_quat,
-    same_rotation, slerp, Quaternion,
+    canonical, quat_from_axis_angle, quat_from_rotation, quat_from_wxyz, quat_to_wxyz,
+    rotation_from_quat, same_rotation, slerp, Quaternion,
 };
 pub use rotation::{
     axis_angle_from_rotation, rot_axis, rot_x, rot_y, rot_z, rotation_deviation,

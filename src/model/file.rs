@@ -347,7 +347,10 @@ impl Ctx<'_> {
                     ))
                 }
             };
-            let max_velocity = j.max_velocity.as_ref().map_or(Ok(0.0), |v| positive(v, "max_velocity"))?;
+            let max_velocity = j
+                .max_velocity
+                .as_ref()
+                .map_or(Ok(0.0), |v| positive(v, "max_velocity"))?;
             let max_acceleration = j
                 .max_acceleration
                 .as_ref()
@@ -468,6 +471,7 @@ impl Ctx<'_> {
             configurations,
             ik,
             path: None,
+            compiled: Default::default(),
         })
     }
 

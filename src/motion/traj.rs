@@ -188,7 +188,12 @@ pub fn jtraj(
         Times::At(t) => (t.clone(), check_times(t)?),
     };
     let axes = (0..q0.len())
-        .map(|i| Ok(sample_all(&Quintic::new(q0[i], q1[i], qd0[i], qd1[i], tf)?, &t)))
+        .map(|i| {
+            Ok(sample_all(
+                &Quintic::new(q0[i], q1[i], qd0[i], qd1[i], tf)?,
+                &t,
+            ))
+        })
         .collect::<Result<Vec<_>, MotionError>>()?;
     Ok(rows(t, &axes))
 }
@@ -306,8 +311,16 @@ mod tests {
 
     #[test]
     fn bad_times_are_errors_that_say_why() {
-        let e = |t: &Times| jtraj(&[0.0], &[1.0], t, None, None).unwrap_err().to_string();
-        assert!(e(&Times::Steps(1)).contains("at least 2"), "{}", e(&Times::Steps(1)));
+        let e = |t: &Times| {
+            jtraj(&[0.0], &[1.0], t, None, None)
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(
+            e(&Times::Steps(1)).contains("at least 2"),
+            "{}",
+            e(&Times::Steps(1))
+        );
         assert!(e(&Times::At(vec![])).contains("empty"));
         assert!(e(&Times::At(vec![0.0, 2.0, 1.0])).contains("must not decrease"));
         assert!(e(&Times::At(vec![0.0, Real::NAN])).contains("finite"));

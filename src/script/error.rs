@@ -220,7 +220,11 @@ fn message(err: &EvalAltResult, engine: &Engine, limits: &Limits) -> String {
             };
             format!("script stopped: {limit}")
         }
-        EvalAltResult::ErrorTerminated(_, _) => "script stopped: interrupted".to_string(),
+        // The reason travels as the token (`ScriptOptions::timeout`); Ctrl-C sends none.
+        EvalAltResult::ErrorTerminated(token, _) => match token.clone().into_immutable_string() {
+            Ok(reason) => format!("script stopped: {reason}"),
+            Err(_) => "script stopped: interrupted".to_string(),
+        },
         EvalAltResult::ErrorFunctionNotFound(sig, _) => {
             let mut msg = format!("function not found: {}", tidy_call(sig));
             let available = signatures_named(engine, fn_name(sig));
@@ -258,11 +262,23 @@ fn tidy_call(sig: &str) -> String {
 
 /// Other controllers' names for robosim's commands (URScript, KRL, RAPID, the teach pendant).
 const ALIASES: &[(&[&str], &str)] = &[
-    (&["movej", "ptp", "MoveJ", "PTP", "Ptp", "move_j", "moveJ"], "move_ptp"),
-    (&["movel", "lin", "MoveL", "LIN", "Lin", "move_l", "moveL"], "move_lin"),
-    (&["movec", "circ", "MoveC", "CIRC", "Circ", "move_c", "moveC"], "move_circ"),
+    (
+        &["movej", "ptp", "MoveJ", "PTP", "Ptp", "move_j", "moveJ"],
+        "move_ptp",
+    ),
+    (
+        &["movel", "lin", "MoveL", "LIN", "Lin", "move_l", "moveL"],
+        "move_lin",
+    ),
+    (
+        &["movec", "circ", "MoveC", "CIRC", "Circ", "move_c", "moveC"],
+        "move_circ",
+    ),
     (&["MoveAbsJ", "moveabsj", "PTP_AXIS"], "move_joints"),
-    (&["sleep", "WaitTime", "WAIT_SEC", "wait_sec", "delay"], "wait"),
+    (
+        &["sleep", "WaitTime", "WAIT_SEC", "wait_sec", "delay"],
+        "wait",
+    ),
     (&["set_tcp", "TOOL_DATA", "set_tool_frame"], "set_tool"),
     (&["textmsg", "TPWrite", "popup"], "print"),
 ];
@@ -278,7 +294,11 @@ pub(crate) fn suggest_function(engine: &Engine, name: &str) -> Option<String> {
             .gen_fn_signatures(all)
             .iter()
             .filter_map(|s| s.split('(').next().map(|n| n.trim().to_string()))
-            .filter(|n| !n.is_empty() && !n.contains('$') && n.chars().all(|c| c.is_alphanumeric() || c == '_'))
+            .filter(|n| {
+                !n.is_empty()
+                    && !n.contains('$')
+                    && n.chars().all(|c| c.is_alphanumeric() || c == '_')
+            })
             .collect();
         v.sort();
         v.dedup();
@@ -306,13 +326,15 @@ fn edit_distance(a: &str, b: &str) -> usize {
     for (i, row) in d.iter_mut().enumerate() {
         row[0] = i;
     }
-    for j in 0..=b.len() {
-        d[0][j] = j;
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
     }
     for i in 1..=a.len() {
         for j in 1..=b.len() {
             let cost = usize::from(a[i - 1] != b[j - 1]);
-            let mut v = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
+            let mut v = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
             if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
                 v = v.min(d[i - 2][j - 2] + 1);
             }
@@ -439,12 +461,18 @@ mod tests {
     #[test]
     fn the_call_around_a_position_is_found() {
         let p = |l, c| Position::new(l, c);
-        assert_eq!(enclosing_call("move_lin(P1)", p(1, 10)), Some("move_lin".into()));
+        assert_eq!(
+            enclosing_call("move_lin(P1)", p(1, 10)),
+            Some("move_lin".into())
+        );
         assert_eq!(
             enclosing_call("let a = 1;\nmove_ptp(P1, #{ zone: mm(5) })", p(2, 10)),
             Some("move_ptp".into())
         );
-        assert_eq!(enclosing_call("try_move(f(x), P2)", p(1, 16)), Some("try_move".into()));
+        assert_eq!(
+            enclosing_call("try_move(f(x), P2)", p(1, 16)),
+            Some("try_move".into())
+        );
         assert_eq!(enclosing_call("P1", p(1, 1)), None);
     }
 

@@ -450,7 +450,10 @@ impl RobotInfo {
 }
 
 fn close(a: &[Real], b: &[Real]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= LITERAL_TOLERANCE)
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= LITERAL_TOLERANCE)
 }
 
 /// The writer's view of the program so far: the robot, its taught points, its joints.
@@ -470,7 +473,13 @@ impl Writer {
         let parts: Vec<String> = q
             .iter()
             .zip(&self.robot.revolute)
-            .map(|(v, rev)| if *rev { deg_literal(*v) } else { mm_literal(*v) })
+            .map(|(v, rev)| {
+                if *rev {
+                    deg_literal(*v)
+                } else {
+                    mm_literal(*v)
+                }
+            })
             .collect();
         format!("[{}]", parts.join(", "))
     }
@@ -516,11 +525,13 @@ fn readable_pose(p: &Pose) -> String {
         let m = |s: &str| num(s, "mm(").map(|v| v / 1000.0);
         let d = |s: &str| num(s, "deg(").map(Real::to_radians);
         let r = crate::math::rotation_from_ypr(d(&as_)?, d(&bs)?, d(&cs)?);
-        Some(crate::math::pose_from_parts(r, crate::math::Vec3::new(m(&xs)?, m(&ys)?, m(&zs)?)))
+        Some(crate::math::pose_from_parts(
+            r,
+            crate::math::Vec3::new(m(&xs)?, m(&ys)?, m(&zs)?),
+        ))
     })();
-    let same = rebuilt.is_some_and(|q| {
-        (pose_to_matrix(&q) - pose_to_matrix(p)).abs().max() <= LITERAL_TOLERANCE
-    });
+    let same = rebuilt
+        .is_some_and(|q| (pose_to_matrix(&q) - pose_to_matrix(p)).abs().max() <= LITERAL_TOLERANCE);
     if !same {
         return pose_literal(p);
     }
@@ -606,7 +617,10 @@ pub fn program(
                     let _ = writeln!(out, "// stopped early in the session: {first}");
                 }
                 let (target, opts) = match zone {
-                    Some((z, corner)) => (w.target(corner), format!(", #{{ zone: {} }}", mm_literal(*z))),
+                    Some((z, corner)) => (
+                        w.target(corner),
+                        format!(", #{{ zone: {} }}", mm_literal(*z)),
+                    ),
                     None => (w.target(to), String::new()),
                 };
                 let line = match (kind, via) {
@@ -925,12 +939,17 @@ mod tests {
             "{text}"
         );
         assert!(
-            text.contains("teach(\"P1\", #{speed: 0.5, zone: mm(20), params: #{\"gripper\": \"open\"}});"),
+            text.contains(
+                "teach(\"P1\", #{speed: 0.5, zone: mm(20), params: #{\"gripper\": \"open\"}});"
+            ),
             "{text}"
         );
         // Back to the named configuration, then the blended move to the taught point.
         assert!(text.contains("move_lin(\"home\");\n"), "{text}");
-        assert!(text.contains("move_ptp(\"P1\", #{ zone: mm(20) });\n"), "{text}");
+        assert!(
+            text.contains("move_ptp(\"P1\", #{ zone: mm(20) });\n"),
+            "{text}"
+        );
         assert!(text.contains("load_points(\"prog.points1.toml\");"));
         assert_eq!(
             files,

@@ -36,7 +36,7 @@ pub const DEFAULT_TOOL_RADIUS: Real = 0.02;
 
 /// Passes the controller's notes on as warnings.
 pub fn tell(cell: &mut Cell) {
-    let Some(c) = cell.controller.as_mut() else {
+    let Some(c) = cell.controller_mut() else {
         return;
     };
     let notes = c.take_notes();

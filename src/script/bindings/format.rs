@@ -39,9 +39,7 @@ pub fn register(engine: &mut Engine) {
         engine,
         "fmt",
         ["x: number", "decimals: int", "string"],
-        |x: Dynamic, d: INT| -> Fallible<String> {
-            Ok(text(num(&x, "fmt")?, decimals(d, "fmt")?))
-        }
+        |x: Dynamic, d: INT| -> Fallible<String> { Ok(text(num(&x, "fmt")?, decimals(d, "fmt")?)) }
     );
     reg!(
         engine,

@@ -12,8 +12,10 @@ mod display;
 mod format;
 mod frames;
 mod ik;
+mod io;
 mod math;
 mod robot;
+pub(crate) mod tasks;
 pub(crate) mod teach;
 mod traj;
 mod units;
@@ -63,6 +65,7 @@ pub fn register_all(
     controller::register(engine, cell.clone());
     world::register(engine, cell.clone());
     advice::register(engine, cell.clone());
+    io::register(engine, cell.clone());
     ik::register(engine);
     assert::register(engine);
     display::register(engine);
@@ -88,7 +91,7 @@ pub fn hints(cell: &SharedCell, source: &str) -> crate::script::error::Hints {
         .try_borrow()
         .ok()
         .and_then(|g| {
-            g.controller.as_ref().map(|c| {
+            g.controller_ref().map(|c| {
                 c.points()
                     .iter()
                     .map(|p| p.name.clone())
@@ -101,6 +104,22 @@ pub fn hints(cell: &SharedCell, source: &str) -> crate::script::error::Hints {
         names,
         source: source.to_string(),
     }
+}
+
+/// Runs the tasks the program registered and did not run (at the end of its main part).
+pub fn run_pending_tasks(
+    cell: &SharedCell,
+    engine: &Engine,
+    ast: &rhai::AST,
+) -> Result<(), Box<EvalAltResult>> {
+    let pending = cell
+        .try_borrow()
+        .map(|g| !g.sched.defs.is_empty())
+        .unwrap_or(false);
+    if !pending {
+        return Ok(());
+    }
+    tasks::run_tasks(cell, &tasks::Caller::Engine(engine, ast))
 }
 
 /// Completes the program's last (blended) move and reports what the controller did.

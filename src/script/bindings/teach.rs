@@ -6,8 +6,8 @@
 //! Units as everywhere: metres and radians (`jog_lin("z", mm(10))`, `jog_joint(1, deg(5))`).
 //! Joints are numbered from 1 like a pendant's axes A1…A6, or named (`"shoulder_pan"`).
 
-use super::controller::{with_controller, SharedCell};
 use super::advice::jog_warning;
+use super::controller::{with_controller, SharedCell};
 use super::display::{fixed, fixed_angle};
 use super::{fail, lift, num, Fallible};
 use crate::controller::{Controller, MoveOptions, RelFrame, Target};
@@ -354,7 +354,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell, journal: SharedJournal) {
                 let (a, d) = (axis(a)?, num(&d, name)?);
                 jog_warn(&c, &call, d, rotate);
                 with_controller!(c, |ctl| {
-                    lift(jog_cartesian(ctl, a, d, JogFrame::Base, rotate).map_err(|e| e.in_command(name)))?;
+                    lift(
+                        jog_cartesian(ctl, a, d, JogFrame::Base, rotate)
+                            .map_err(|e| e.in_command(name)),
+                    )?;
                     Ok(())
                 })
             }

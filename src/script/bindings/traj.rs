@@ -79,7 +79,10 @@ fn jtraj(q0: &Array, q1: &Array, t: &Dynamic, v: Option<(&Array, &Array)>) -> Fa
         Some((a, b)) => (Some(a.as_slice()), Some(b.as_slice())),
         None => (None, None),
     };
-    Ok(joint_map(named("jtraj", traj::jtraj(&q0, &q1, &t, qd0, qd1))?))
+    Ok(joint_map(named(
+        "jtraj",
+        traj::jtraj(&q0, &q1, &t, qd0, qd1),
+    )?))
 }
 
 pub fn register(engine: &mut Engine) {
@@ -114,7 +117,10 @@ pub fn register(engine: &mut Engine) {
         |q0: Dynamic, q1: Dynamic, t: Dynamic| -> Fallible<Map> {
             let (a, b) = (num(&q0, "quintic: q0")?, num(&q1, "quintic: q1")?);
             let t = times(&t, "quintic")?;
-            Ok(scalar_map(named("quintic", traj::quintic(a, b, &t, 0.0, 0.0))?))
+            Ok(scalar_map(named(
+                "quintic",
+                traj::quintic(a, b, &t, 0.0, 0.0),
+            )?))
         }
     );
     reg!(
@@ -132,7 +138,10 @@ pub fn register(engine: &mut Engine) {
             let (a, b) = (num(&q0, "quintic: q0")?, num(&q1, "quintic: q1")?);
             let (va, vb) = (num(&qd0, "quintic: qd0")?, num(&qd1, "quintic: qd1")?);
             let t = times(&t, "quintic")?;
-            Ok(scalar_map(named("quintic", traj::quintic(a, b, &t, va, vb))?))
+            Ok(scalar_map(named(
+                "quintic",
+                traj::quintic(a, b, &t, va, vb),
+            )?))
         }
     );
     let trapezoidal = |q0: &Dynamic, q1: &Dynamic, t: &Dynamic, o: Option<&Map>| -> Fallible<Map> {
