@@ -10,7 +10,9 @@
 //! | [`world`]      | the robot cell: scene files, link capsules, collision queries (parry3d) |
 //! | [`controller`] | the teach-in controller: moves, zones, taught points, cycle observers  |
 //! | [`log`]        | MCAP recording, info, CSV export, recovery (the only layer naming mcap) |
+//! | [`picture`]    | headless SVG/PNG drawings and plots from plain data (the only layer naming tiny-skia) |
 //! | [`capture`]    | the controller observer that feeds the recorder (FK of every frame)  |
+//! | [`depict`]     | robots, cells and trajectories turned into `picture`'s plain data     |
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
 //! | [`repl`]       | `robosim repl`, the teach-in REPL (the only layer naming rustyline)  |
 //! | [`cli`]        | the `robosim` command line                                           |
@@ -22,12 +24,14 @@
 
 pub mod capture;
 pub mod controller;
+pub mod depict;
 pub mod geometry;
 pub mod kinematics;
 pub mod log;
 pub mod math;
 pub mod model;
 pub mod motion;
+pub mod picture;
 pub mod repl;
 pub mod script;
 pub mod world;

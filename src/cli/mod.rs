@@ -1,10 +1,11 @@
 //! The command line: argument parsing (clap) and the subcommands `run`, `repl`, `check`, `fk`,
-//! `ik`, `jacobian` and `log`.
+//! `ik`, `jacobian`, `log`, and the pictures `draw` and `workspace`.
 //!
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
 
 mod check;
+mod draw;
 mod fk;
 mod ik;
 mod jacobian;
@@ -12,6 +13,7 @@ mod joints;
 mod log;
 mod repl;
 mod run;
+mod workspace;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -179,6 +181,61 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Draw the robot (and its cell) as an SVG or PNG picture.
+    Draw {
+        /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
+        robot: String,
+        /// Joint values, comma-separated: radians (metres for prismatic joints); default: the
+        /// robot's `home` (else `zero`) configuration.
+        #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
+        joints: Option<String>,
+        /// Revolute joint values are given in degrees.
+        #[arg(long)]
+        deg: bool,
+        /// Scene file (TOML) with the cell's obstacles.
+        #[arg(long, value_name = "FILE")]
+        scene: Option<PathBuf>,
+        /// Points file (TOML) whose taught points are drawn.
+        #[arg(long, value_name = "FILE")]
+        points: Option<PathBuf>,
+        /// iso, front (x–z), side (y–z) or top (x–y).
+        #[arg(long, default_value = "iso")]
+        view: String,
+        /// Picture size in pixels.
+        #[arg(long, value_name = "WxH", default_value = "900x720", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Output file, .svg or .png (default: ROBOT-VIEW.svg).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
+    /// Map the reachable and dexterous workspace in a plane (sampled IK and FK).
+    Workspace {
+        /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
+        robot: String,
+        /// xz or xy (default: xz; xy for planar arms), through the zero pose's TCP.
+        #[arg(long)]
+        plane: Option<String>,
+        /// Cells along each side of the grid.
+        #[arg(long, value_name = "N", default_value_t = 100)]
+        cells: usize,
+        /// Output file, .svg or .png (default: ROBOT-workspace-PLANE.svg).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
+}
+
+/// `900x720` → (900, 720), each 200 to 8000 px.
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("{s:?}: expected WIDTHxHEIGHT in pixels, e.g. 900x720, each 200 to 8000");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(200..=8000).contains(&w) || !(200..=8000).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
 }
 
 /// Parses the arguments and runs the command.
@@ -243,6 +300,31 @@ pub fn run() -> anyhow::Result<ExitCode> {
             tool,
             json,
         } => jacobian::jacobian_cmd(&robot, &joints, deg, tool, json),
+        Command::Draw {
+            robot,
+            joints,
+            deg,
+            scene,
+            points,
+            view,
+            size,
+            output,
+        } => draw::draw(&draw::DrawArgs {
+            robot: &robot,
+            joints: joints.as_deref(),
+            deg,
+            scene: scene.as_deref(),
+            points: points.as_deref(),
+            view: &view,
+            output: output.as_deref(),
+            size,
+        }),
+        Command::Workspace {
+            robot,
+            plane,
+            cells,
+            output,
+        } => workspace::workspace_cmd(&robot, plane.as_deref(), cells, output.as_deref()),
     }
 }
 
