@@ -29,3 +29,5 @@ mod world;
 mod log;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
 mod repl;
+// Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
+mod picture;

@@ -13,15 +13,17 @@
 //!   every cell that one of 100 000 random in-limit configurations puts its TCP in (within
 //!   half a cell of the plane);
 //! * *dexterous* if every sampled orientation has a solution inside the limits whose FK
-//!   reproduces the whole pose (1 µm, 1 µrad).
+//!   reproduces the whole pose (1 µm; rotation matrices equal to 1e-6 in every element).
 //!
 //! **Orientations**: for a planar arm, 36 turns about its joint axis (10° apart); otherwise 96
 //! (32 tool directions spread evenly over the sphere, Fibonacci lattice, × 3 turns about each),
 //! 24 for robots solved numerically (to bound the time). Both regions are estimates from
 //! below: a position reachable only in an orientation not sampled is missed, so the reachable
 //! region's edge can fall short by up to about a cell; the dexterous one means "every sampled
-//! orientation". For planar arms the closed-form rings of [`robosim::kinematics::workspace`]
-//! are drawn dashed for comparison.
+//! orientation". For planar arms the closed-form reachable rings of
+//! [`robosim::kinematics::workspace`] are drawn dashed for comparison (not its dexterous ring:
+//! for a 3R arm with l3 > |l1 − l2| it gives only the disc r ≤ l3 − |l1 − l2| and misses the
+//! ring l3 + |l1 − l2| ≤ r ≤ l1 + l2 − l3, which the sampled map shows).
 
 use anyhow::Context;
 use robosim::kinematics::ik::{
@@ -68,10 +70,9 @@ pub fn workspace_cmd(
     save(&canvas, &out)?;
     let count = |c: u8| map.cells.iter().filter(|v| **v >= c).count();
     println!(
-        "wrote {} ({} of {} cells reachable, {} dexterous)",
+        "wrote {} ({} cells reachable, {} of them dexterous)",
         out.display(),
         count(REACHABLE),
-        map.cells.len(),
         count(DEXTEROUS)
     );
     Ok(ExitCode::SUCCESS)
@@ -149,7 +150,11 @@ impl Solver<'_> {
             let got = &self.fk.world_from_tcp;
             let dp = (got.translation.vector - target.translation.vector).norm();
             if dp <= POSE_TOL
-                && (!full || got.rotation.rotation_to(&target.rotation).angle() <= POSE_TOL)
+                && (!full
+                    || (got.rotation.matrix() - target.rotation.matrix())
+                        .abs()
+                        .max()
+                        <= POSE_TOL)
             {
                 return Ok(true);
             }
@@ -278,6 +283,36 @@ fn compute(model: &RobotModel, plane: Plane, cells: usize) -> anyhow::Result<Wor
         }
     }
 
+    // Crop to the cells found and the zero pose, two cells around.
+    let (mut c0, mut c1, mut r0, mut r1) = (cells, 0, cells, 0);
+    let mut include = |col: isize, row: isize| {
+        let col = col.clamp(0, cells as isize - 1) as usize;
+        let row = row.clamp(0, cells as isize - 1) as usize;
+        c0 = c0.min(col);
+        c1 = c1.max(col);
+        r0 = r0.min(row);
+        r1 = r1.max(row);
+    };
+    for (k, v) in grid.iter().enumerate() {
+        if *v != 0 {
+            include((k % cells) as isize, (k / cells) as isize);
+        }
+    }
+    for p in &zero_pose {
+        let (u, v) = plane.coords(p);
+        include(
+            ((u - origin.0) / cell).floor() as isize,
+            ((v - origin.1) / cell).floor() as isize,
+        );
+    }
+    let (c0, r0) = (c0.saturating_sub(2), r0.saturating_sub(2));
+    let (c1, r1) = ((c1 + 2).min(cells - 1), (r1 + 2).min(cells - 1));
+    let (cols, rows) = (c1 - c0 + 1, r1 - r0 + 1);
+    let cropped: Vec<u8> = (r0..=r1)
+        .flat_map(|r| grid[r * cells + c0..=r * cells + c1].iter().copied())
+        .collect();
+    let origin = (origin.0 + c0 as Real * cell, origin.1 + r0 as Real * cell);
+
     let mut rings = Vec::new();
     if let Some(pw) = &planar {
         let (pu, pv) = plane.coords(&centre);
@@ -293,12 +328,6 @@ fn compute(model: &RobotModel, plane: Plane, cells: usize) -> anyhow::Result<Wor
                 "reachable, closed form".to_string(),
             ));
         }
-        if let Some(d) = pw.dexterous {
-            rings.push(((pu, pv), d.outer, "dexterous, closed form".to_string()));
-            if d.inner > 0.0 {
-                rings.push(((pu, pv), d.inner, "dexterous, closed form".to_string()));
-            }
-        }
     }
     let solver_name = if numeric {
         "numeric IK (position only for reachable)"
@@ -311,16 +340,16 @@ fn compute(model: &RobotModel, plane: Plane, cells: usize) -> anyhow::Result<Wor
         offset,
         origin,
         cell,
-        cols: cells,
-        rows: cells,
-        cells: grid,
+        cols,
+        rows,
+        cells: cropped,
         zero_pose,
         rings,
         method: format!(
-            "{cells} × {cells} cells of {:.1} mm; {solver_name} at {} orientations per cell, verified by FK; {FK_SAMPLES} random FK samples{}",
+            "{cells} × {cells} cells of {:.1} mm (cropped); {solver_name} at {} orientations per cell, verified by FK; {FK_SAMPLES} random FK samples{}",
             cell * 1e3,
             rots.len(),
-            if planar.is_some() { "; dashed: closed-form rings" } else { "" }
+            if planar.is_some() { "; dashed: closed-form reachable rings" } else { "" }
         ),
     })
 }

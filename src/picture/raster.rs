@@ -53,14 +53,16 @@ fn poly_path(points: &[P2], close: bool) -> Option<Path> {
 }
 
 fn fill_and_stroke(pm: &mut Pixmap, path: &Path, st: &Style) {
+    fill_and_stroke_aa(pm, path, st, true);
+}
+
+/// `aa_fill: false` fills without anti-aliasing: abutting rectangles (workspace cells) then
+/// leave no light seams between them.
+fn fill_and_stroke_aa(pm: &mut Pixmap, path: &Path, st: &Style, aa_fill: bool) {
     if let Some(c) = st.fill {
-        pm.fill_path(
-            path,
-            &paint(c, st.fill_opacity),
-            FillRule::Winding,
-            Transform::identity(),
-            None,
-        );
+        let mut p = paint(c, st.fill_opacity);
+        p.anti_alias = aa_fill;
+        pm.fill_path(path, &p, FillRule::Winding, Transform::identity(), None);
     }
     if let Some(c) = st.stroke {
         let stroke = Stroke {
@@ -138,7 +140,7 @@ fn paint_item(pm: &mut Pixmap, prim: &Prim, st: &Style) {
         }
         Prim::Rect { x, y, w, h } => {
             if let Some(r) = Rect::from_xywh(*x as f32, *y as f32, *w as f32, *h as f32) {
-                fill_and_stroke(pm, &PathBuilder::from_rect(r), st);
+                fill_and_stroke_aa(pm, &PathBuilder::from_rect(r), st, false);
             }
         }
         Prim::Text {

@@ -11,6 +11,7 @@
 //!
 //! Marked elements (for tests and for anyone reading the SVG): `<circle id="frame-NAME">` at
 //! every frame origin (`base`, one per joint named after it, `flange`), `<circle id="tcp">`,
+//! tick labels `class="tick-u|tick-v"` with `data-value` (metres along screen right / up),
 //! `class="joint-axis"`, `class="triad-x|y|z"`, `class="point"`, `class="body"` with
 //! `data-kind` and `data-name`; the root element carries the projection as
 //! `data-world-to-pixel` (see [`Projection::matrix`]).
@@ -73,7 +74,7 @@ impl BodyKind {
     fn opacity(self) -> Real {
         match self {
             BodyKind::Link | BodyKind::Tool => 0.55,
-            BodyKind::Obstacle | BodyKind::Held => 0.9,
+            BodyKind::Obstacle | BodyKind::Held => 1.0,
         }
     }
 }
@@ -288,14 +289,7 @@ pub fn draw_robot(scene: &RobotScene, opts: &DrawOptions) -> Canvas {
             .data("joint", &l.name);
     }
 
-    // Frame origins.
-    c.circle(
-        proj.px(&scene.world_from_base.translation.vector),
-        6.0,
-        Style::filled(BASE_COLOR, Color::WHITE, 1.0),
-    )
-    .id("frame-base")
-    .class("frame");
+    // Frame origins (the base last: joint 1's frame has the same origin).
     for l in &scene.links {
         c.circle(
             proj.px(&l.world_from_link.translation.vector),
@@ -311,6 +305,13 @@ pub fn draw_robot(scene: &RobotScene, opts: &DrawOptions) -> Canvas {
         Style::filled(Color::WHITE, SKELETON, 1.2),
     )
     .id("frame-flange")
+    .class("frame");
+    c.circle(
+        proj.px(&scene.world_from_base.translation.vector),
+        6.0,
+        Style::filled(BASE_COLOR, Color::WHITE, 1.0),
+    )
+    .id("frame-base")
     .class("frame");
 
     // Taught points: a small triad and the name.
@@ -508,7 +509,9 @@ fn draw_frame_axes(
             10.0,
             Anchor::Middle,
             TEXT,
-        );
+        )
+        .class("tick-u")
+        .data("value", u);
     }
     for &v in &vt {
         let y = proj.offset[1] - proj.scale * v;
@@ -519,7 +522,9 @@ fn draw_frame_axes(
             10.0,
             Anchor::End,
             TEXT,
-        );
+        )
+        .class("tick-v")
+        .data("value", v);
     }
     // The floor (z = 0) as a line in the front and side views.
     if view != View::Top {

@@ -11,6 +11,7 @@ mod display;
 mod frames;
 mod ik;
 mod math;
+mod picture;
 mod robot;
 pub(crate) mod teach;
 mod units;
@@ -56,12 +57,13 @@ pub fn register_all(
     math::register(engine);
     frames::register(engine);
     robot::register(engine, files.clone());
-    let cell = controller::Cell::new(files, program_dir);
+    let cell = controller::Cell::new(files, program_dir.clone());
     controller::register(engine, cell.clone());
     world::register(engine, cell.clone());
     ik::register(engine);
     assert::register(engine);
     display::register(engine);
+    picture::register(engine, cell.clone(), program_dir);
     cell
 }
 

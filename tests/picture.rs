@@ -1,0 +1,650 @@
+//! Pictures, checked by reading back what they show: the SVG's marked elements against the
+//! projection of forward kinematics, PNG pixels at projected points, plotted points against the
+//! controller's samples, limit lines against the robot file's numbers, workspace cells
+//! against the lecture's closed-form workspaces; and bad input (exit status 2, no file left).
+
+use crate::util::{repo_path, robosim, robot, stderr};
+use robosim::controller::{Controller, MoveOptions};
+use robosim::kinematics::{forward_kinematics, FkData};
+use robosim::math::{Real, Vec3};
+use std::collections::HashMap;
+use std::path::Path;
+
+type Attrs = HashMap<String, String>;
+
+/// Every `<tag ...>` element of the SVG with its attributes (the writer's plain XML: one
+/// element per line, attributes in double quotes).
+fn elements(svg: &str, tag: &str) -> Vec<Attrs> {
+    let open = format!("<{tag} ");
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(i) = rest.find(&open) {
+        let after = &rest[i + open.len()..];
+        let end = after.find('>').expect("element closes");
+        out.push(attributes(&after[..end]));
+        rest = &after[end..];
+    }
+    out
+}
+
+fn attributes(s: &str) -> Attrs {
+    let mut m = Attrs::new();
+    let mut rest = s;
+    while let Some(eq) = rest.find("=\"") {
+        let key = rest[..eq].trim().trim_start_matches('/').to_string();
+        let val_start = eq + 2;
+        let len = rest[val_start..].find('"').expect("attribute value closes");
+        m.insert(key, rest[val_start..val_start + len].to_string());
+        rest = &rest[val_start + len + 1..];
+    }
+    m
+}
+
+fn f(a: &Attrs, k: &str) -> Real {
+    a.get(k)
+        .unwrap_or_else(|| panic!("no attribute {k} in {a:?}"))
+        .parse()
+        .unwrap_or_else(|_| panic!("{k} is not a number in {a:?}"))
+}
+
+fn by_id<'a>(els: &'a [Attrs], id: &str) -> &'a Attrs {
+    els.iter()
+        .find(|a| a.get("id").map(String::as_str) == Some(id))
+        .unwrap_or_else(|| panic!("no element with id {id}"))
+}
+
+fn has_class(a: &Attrs, class: &str) -> bool {
+    a.get("class").map(String::as_str) == Some(class)
+}
+
+/// The root element's declared world → pixel map (8 numbers, row-major 2×4).
+fn projection(svg: &str) -> [Real; 8] {
+    let root = &elements(svg, "svg")[0];
+    let v: Vec<Real> = root["data-world-to-pixel"]
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    v.try_into().unwrap()
+}
+
+fn project(m: &[Real; 8], p: &Vec3) -> [Real; 2] {
+    [
+        m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3],
+        m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
+    ]
+}
+
+/// Screen right and up of each view, derived here from the views' definitions (front looks
+/// along +y, side along −x, top along −z; iso from (1, −1, 1) with z up).
+fn view_axes(view: &str) -> (Vec3, Vec3) {
+    match view {
+        "front" => (Vec3::x(), Vec3::z()),
+        "side" => (Vec3::y(), Vec3::z()),
+        "top" => (Vec3::x(), Vec3::y()),
+        "iso" => {
+            let toward = Vec3::new(1.0, -1.0, 1.0).normalize();
+            let right = Vec3::z().cross(&toward).normalize();
+            (right, toward.cross(&right))
+        }
+        _ => unreachable!(),
+    }
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temporary directory")
+}
+
+fn run_ok(args: &[&str]) {
+    let o = robosim(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+}
+
+#[test]
+fn drawn_frames_and_tcp_sit_at_the_projection_of_fk_in_every_view() {
+    let cases: [(&str, &[Real]); 3] = [
+        ("denso_vp6242", &[20.0, -30.0, 100.0, 40.0, -50.0, 60.0]),
+        ("ur5_gripper", &[30.0, -100.0, 80.0, -60.0, -90.0, 15.0]),
+        ("puma560", &[-25.0, -40.0, 150.0, 10.0, 30.0, -70.0]),
+    ];
+    let dir = tmp();
+    for (name, q_deg) in cases {
+        let model = robot(name);
+        let q: Vec<Real> = q_deg.iter().map(|d| d.to_radians()).collect();
+        let mut fk = FkData::new(&model);
+        forward_kinematics(&model, &mut fk, &q).unwrap();
+        let joints: Vec<String> = q_deg.iter().map(|v| v.to_string()).collect();
+        for view in ["iso", "front", "side", "top"] {
+            let out = dir.path().join(format!("{name}-{view}.svg"));
+            run_ok(&[
+                "draw",
+                name,
+                "--joints",
+                &joints.join(","),
+                "--deg",
+                "--view",
+                view,
+                "-o",
+                out.to_str().unwrap(),
+            ]);
+            let svg = std::fs::read_to_string(&out).unwrap();
+            let m = projection(&svg);
+            // The declared map is the view's orthographic projection at one scale.
+            let (right, up) = view_axes(view);
+            let s = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+            assert!(s > 10.0, "{name} {view}: scale {s} px/m");
+            for k in 0..3 {
+                assert!(
+                    (m[k] - s * right[k]).abs() < 1e-9 * s,
+                    "{name} {view}: {m:?}"
+                );
+                assert!(
+                    (m[4 + k] + s * up[k]).abs() < 1e-9 * s,
+                    "{name} {view}: {m:?}"
+                );
+            }
+            let circles = elements(&svg, "circle");
+            let root = &elements(&svg, "svg")[0];
+            let (w, h) = (f(root, "width"), f(root, "height"));
+            let mut expected: Vec<(String, Vec3)> =
+                vec![("frame-base".into(), model.base.translation.vector)];
+            for (j, pose) in model.joints.iter().zip(&fk.world_from_link) {
+                expected.push((format!("frame-{}", j.name), pose.translation.vector));
+            }
+            expected.push((
+                "frame-flange".into(),
+                fk.world_from_flange.translation.vector,
+            ));
+            expected.push(("tcp".into(), fk.world_from_tcp.translation.vector));
+            for (id, p) in &expected {
+                let c = by_id(&circles, id);
+                let want = project(&m, p);
+                let got = [f(c, "cx"), f(c, "cy")];
+                let err = (got[0] - want[0]).hypot(got[1] - want[1]);
+                assert!(err <= 0.5, "{name} {view} {id}: {got:?} vs {want:?}");
+                assert!(got[0] > 0.0 && got[0] < w && got[1] > 0.0 && got[1] < h);
+            }
+            // Metres on the axes: each tick label stands where its value projects.
+            if view != "iso" {
+                let texts = elements(&svg, "text");
+                let ticks_u: Vec<&Attrs> =
+                    texts.iter().filter(|t| has_class(t, "tick-u")).collect();
+                let ticks_v: Vec<&Attrs> =
+                    texts.iter().filter(|t| has_class(t, "tick-v")).collect();
+                assert!(ticks_u.len() >= 3 && ticks_v.len() >= 3, "{name} {view}");
+                for t in ticks_u {
+                    let x = project(&m, &(right * f(t, "data-value")))[0];
+                    assert!((f(t, "x") - x).abs() < 0.01, "{name} {view} {t:?}");
+                }
+                for t in ticks_v {
+                    let y = project(&m, &(up * f(t, "data-value")))[1];
+                    // The label's baseline sits 3.5 px below the tick (centred on it).
+                    assert!((f(t, "y") - 3.5 - y).abs() < 0.01, "{name} {view} {t:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn png_pixels_show_the_base_the_tcp_and_an_obstacle_where_they_project() {
+    let dir = tmp();
+    let scene = dir.path().join("cell.scene.toml");
+    std::fs::write(
+        &scene,
+        "units = { length = \"mm\", angle = \"deg\" }\n\n[[object]]\nname = \"crate\"\nshape = \"box\"\nsize = [200, 200, 300]\ntr = [500, 500, 150]\n",
+    )
+    .unwrap();
+    let model = robot("ur5");
+    let q_deg = [0.0, -90.0, 0.0, -90.0, 0.0, 0.0];
+    let q: Vec<Real> = q_deg.iter().map(|d: &Real| d.to_radians()).collect();
+    let mut fk = FkData::new(&model);
+    forward_kinematics(&model, &mut fk, &q).unwrap();
+    for view in ["top", "iso", "front"] {
+        let svg_path = dir.path().join(format!("{view}.svg"));
+        let png_path = dir.path().join(format!("{view}.png"));
+        for out in [&svg_path, &png_path] {
+            run_ok(&[
+                "draw",
+                "ur5",
+                "--joints",
+                "0,-90,0,-90,0,0",
+                "--deg",
+                "--scene",
+                scene.to_str().unwrap(),
+                "--view",
+                view,
+                "-o",
+                out.to_str().unwrap(),
+            ]);
+        }
+        let m = projection(&std::fs::read_to_string(&svg_path).unwrap());
+        let png = std::fs::read(&png_path).unwrap();
+        let pm = tiny_skia::Pixmap::decode_png(&png).expect("a PNG file");
+        let pixel = |p: &Vec3| {
+            let [x, y] = project(&m, p);
+            let c = pm.pixel(x as u32, y as u32).unwrap().demultiply();
+            (c.red(), c.green(), c.blue())
+        };
+        let rgb = |c: robosim::picture::Color| (c.0, c.1, c.2);
+        assert_eq!(
+            pixel(&model.base.translation.vector),
+            rgb(robosim::picture::BASE_COLOR),
+            "{view}: base"
+        );
+        assert_eq!(
+            pixel(&fk.world_from_tcp.translation.vector),
+            rgb(robosim::picture::TCP_COLOR),
+            "{view}: tcp"
+        );
+        // The centre of a face of the crate that looks at the viewer (its top face, 0.3 m up;
+        // from the front its −y face) shows the obstacle colour (190, 170, 130) scaled by the
+        // face's shade.
+        let face = if view == "front" {
+            Vec3::new(0.5, 0.4, 0.15)
+        } else {
+            Vec3::new(0.5, 0.5, 0.3)
+        };
+        let (r, g, b) = pixel(&face);
+        let k = r as Real / 190.0;
+        assert!(
+            k > 0.5 && k <= 1.0,
+            "{view}: obstacle pixel {:?}",
+            (r, g, b)
+        );
+        assert!(
+            (g as Real - 170.0 * k).abs() <= 1.5,
+            "{view}: {:?}",
+            (r, g, b)
+        );
+        assert!(
+            (b as Real - 130.0 * k).abs() <= 1.5,
+            "{view}: {:?}",
+            (r, g, b)
+        );
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_a_clear_message_and_leaves_no_file() {
+    let dir = tmp();
+    let d = dir.path();
+    let bad_robot = d.join("bad.toml");
+    std::fs::write(&bad_robot, "[robot]\nname = \"bad\"\nunits = { length = \"mm\", angle = \"deg\" }\n\n[[joint]]\nname = \"j1\"\nmotion = \"Rq\"\ntr = [0, 0, 100]\nlimits = [-90, 90]\nmax_velocity = 100\nmax_acceleration = 100\n").unwrap();
+    let out = d.join("x.svg");
+    let o = out.to_str().unwrap();
+    let (jpg, missing, folder) = (
+        d.join("x.jpg"),
+        d.join("missing.toml"),
+        d.join("folder.svg"),
+    );
+    std::fs::create_dir(&folder).unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["draw", "ur5", "--view", "perspective", "-o", o],
+            "unknown view \"perspective\"",
+        ),
+        (
+            vec!["draw", "ur5", "-o", "/nonexistent-dir/x.svg"],
+            "cannot write picture",
+        ),
+        (
+            vec!["draw", "ur5", "-o", jpg.to_str().unwrap()],
+            ".svg or .png",
+        ),
+        (
+            vec!["draw", bad_robot.to_str().unwrap(), "-o", o],
+            "bad.toml:7:",
+        ),
+        (
+            vec!["draw", "ur5", "--joints", "1,2,3", "-o", o],
+            "ur5 has 6 joints",
+        ),
+        (
+            vec!["draw", "ur5", "--scene", missing.to_str().unwrap(), "-o", o],
+            "missing.toml",
+        ),
+        (
+            vec!["draw", "ur5", "-o", folder.to_str().unwrap()],
+            "is a directory",
+        ),
+        (
+            vec!["workspace", "ur5", "--plane", "yz", "-o", o],
+            "unknown plane \"yz\"",
+        ),
+        (
+            vec!["workspace", bad_robot.to_str().unwrap(), "-o", o],
+            "bad.toml:7:",
+        ),
+    ];
+    for (args, message) in cases {
+        let r = robosim(&args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&r).contains(message), "{args:?}: {}", stderr(&r));
+    }
+    let mut left: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["bad.toml", "folder.svg"], "nothing written");
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 0);
+}
+
+/// Plane coordinates (m) of the cells of a workspace map, by class: each run rectangle is
+/// split back into cells of `cell` metres.
+fn workspace_cells(svg: &str) -> (Vec<(Real, Real)>, Vec<(Real, Real)>, Real) {
+    let rects = elements(svg, "rect");
+    let area = rects.iter().find(|r| has_class(r, "plot-area")).unwrap();
+    let (x, y, w, h) = (
+        f(area, "x"),
+        f(area, "y"),
+        f(area, "width"),
+        f(area, "height"),
+    );
+    let (u0, u1, v0, v1) = (
+        f(area, "data-t0"),
+        f(area, "data-t1"),
+        f(area, "data-v0"),
+        f(area, "data-v1"),
+    );
+    let to_u = |px: Real| u0 + (px - x) / w * (u1 - u0);
+    let to_v = |py: Real| v1 - (py - y) / h * (v1 - v0);
+    let cell_h = rects
+        .iter()
+        .filter(|r| has_class(r, "reachable") || has_class(r, "dexterous"))
+        .map(|r| f(r, "height"))
+        .fold(Real::INFINITY, Real::min);
+    let cell = cell_h / h * (v1 - v0);
+    let mut reach = Vec::new();
+    let mut dext = Vec::new();
+    for r in rects.iter() {
+        let class = if has_class(r, "reachable") {
+            &mut reach
+        } else if has_class(r, "dexterous") {
+            &mut dext
+        } else {
+            continue;
+        };
+        let (ua, ub) = (to_u(f(r, "x")), to_u(f(r, "x") + f(r, "width")));
+        let vc = to_v(f(r, "y") + f(r, "height") / 2.0);
+        let n = ((ub - ua) / cell).round() as usize;
+        for k in 0..n {
+            class.push((ua + (k as Real + 0.5) * cell, vc));
+        }
+    }
+    (reach, dext, cell)
+}
+
+#[test]
+fn workspace_maps_match_the_lectures_closed_form_regions() {
+    let dir = tmp();
+    // 2R, l = (1.0, 0.7): reachable |l1 − l2| ≤ r ≤ l1 + l2, dexterous empty (lecture 3.2.1).
+    // 3R, l = (1.0, 0.8, 0.5): every orientation φ means the wrist point p − l3·(cos φ, sin φ)
+    // lies in the 2R ring 0.2 ≤ |w| ≤ 1.8 for all φ, i.e. |r − l3| ≥ 0.2 and r + l3 ≤ 1.8:
+    // dexterous for r ≤ 0.3 and for 0.7 ≤ r ≤ 1.3; reachable for r ≤ 2.3.
+    type Region = fn(Real) -> bool;
+    let cases: [(&str, Region, Region); 2] = [
+        ("planar_2r", |r| (0.3..=1.7).contains(&r), |_| false),
+        (
+            "planar_3r",
+            |r| r <= 2.3,
+            |r| r <= 0.3 || (0.7..=1.3).contains(&r),
+        ),
+    ];
+    for (name, reachable, dexterous) in cases {
+        let out = dir.path().join(format!("{name}.svg"));
+        run_ok(&[
+            "workspace",
+            name,
+            "--cells",
+            "60",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        let (reach, dext, cell) = workspace_cells(&std::fs::read_to_string(&out).unwrap());
+        let margin = cell * 0.75; // a cell centre's distance to the cell's farthest corner
+        let r_of = |(u, v): &(Real, Real)| u.hypot(*v);
+        let inside = |region: Region, r: Real| region(r - margin) && region(r + margin);
+        let outside = |region: Region, r: Real| !region(r - margin) && !region(r + margin);
+        let all: Vec<(Real, Real)> = reach.iter().chain(&dext).copied().collect();
+        // Marked cells lie in the region (reachable: any class; dexterous: that class).
+        for c in &all {
+            assert!(
+                !outside(reachable, r_of(c)),
+                "{name}: {c:?} marked reachable"
+            );
+        }
+        for c in &dext {
+            assert!(
+                !outside(dexterous, r_of(c)),
+                "{name}: {c:?} marked dexterous"
+            );
+        }
+        // Cells well inside the region are marked: count the grid's cells inside and compare.
+        // The grid's cell centres, anchored at a marked cell, over ±2.5 m.
+        let anchor = (
+            all[0].0 - (all[0].0 / cell).round() * cell,
+            all[0].1 - (all[0].1 / cell).round() * cell,
+        );
+        let lattice = |region: Region| {
+            let mut n = 0;
+            let k = (2.5 / cell) as i64 + 2;
+            for i in -k..k {
+                for j in -k..k {
+                    let c = (anchor.0 + i as Real * cell, anchor.1 + j as Real * cell);
+                    if inside(region, r_of(&c)) {
+                        n += 1;
+                    }
+                }
+            }
+            n
+        };
+        let well_inside = |cells: &[(Real, Real)], region: Region| {
+            cells.iter().filter(|c| inside(region, r_of(c))).count()
+        };
+        assert_eq!(
+            well_inside(&all, reachable),
+            lattice(reachable),
+            "{name}: reachable cells missing"
+        );
+        assert_eq!(
+            well_inside(&dext, dexterous),
+            lattice(dexterous),
+            "{name}: dexterous cells missing"
+        );
+    }
+}
+
+/// The robot file's numbers for joint `name` (in the file's units): limits, max speed, max
+/// acceleration.
+fn file_limits(path: &Path, joint: &str) -> (Real, Real, Real, Real) {
+    let v: toml::Value = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let j = v["joint"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|j| j["name"].as_str() == Some(joint))
+        .unwrap();
+    let n = |x: &toml::Value| x.as_float().or(x.as_integer().map(|i| i as Real)).unwrap();
+    let l = j["limits"].as_array().unwrap();
+    (
+        n(&l[0]),
+        n(&l[1]),
+        n(&j["max_velocity"]),
+        n(&j["max_acceleration"]),
+    )
+}
+
+#[test]
+fn script_pictures_show_the_controllers_state_and_recorded_samples() {
+    let dir = tmp();
+    let prog = dir.path().join("prog.rhai");
+    std::fs::write(
+        &prog,
+        r#"use_robot("ur5");
+record(true);
+move_joints([0.0, -1.2, 1.0, -1.4, -1.57, 0.3]);
+move_joints([0.4, -1.0, 0.8, -1.2, -1.2, 0.0]);
+draw("cell.svg");
+draw("cell.png", #{ view: "top", width: 640, height: 480 });
+plot_trajectory("moves.svg");
+plot_trajectory("speed.svg", "tcp");
+plot_trajectory("path.svg", "path");
+"#,
+    )
+    .unwrap();
+    run_ok(&["run", prog.to_str().unwrap()]);
+
+    // The same moves on a controller of our own give the samples the plot must show.
+    let model = robot("ur5");
+    let mut c = Controller::new(model.clone());
+    c.set_recording(true);
+    for q in [
+        [0.0, -1.2, 1.0, -1.4, -1.57, 0.3],
+        [0.4, -1.0, 0.8, -1.2, -1.2, 0.0],
+    ] {
+        c.move_joints(&q, &MoveOptions::default()).unwrap();
+    }
+    c.flush().unwrap();
+    let samples = c.recorded().to_vec();
+    assert!(samples.len() > 100);
+
+    // draw(): the TCP marker at the projection of FK at the final joints.
+    let svg = std::fs::read_to_string(dir.path().join("cell.svg")).unwrap();
+    let m = projection(&svg);
+    let mut fk = FkData::new(&model);
+    forward_kinematics(&model, &mut fk, c.joints()).unwrap();
+    let tcp = by_id(&elements(&svg, "circle"), "tcp").clone();
+    let want = project(&m, &fk.world_from_tcp.translation.vector);
+    assert!((f(&tcp, "cx") - want[0]).hypot(f(&tcp, "cy") - want[1]) <= 0.5);
+    let png = tiny_skia::Pixmap::decode_png(&std::fs::read(dir.path().join("cell.png")).unwrap())
+        .unwrap();
+    assert_eq!((png.width(), png.height()), (640, 480));
+
+    // plot_trajectory(): every polyline point is a sample, in time order, all samples shown.
+    let svg = std::fs::read_to_string(dir.path().join("moves.svg")).unwrap();
+    let rects = elements(&svg, "rect");
+    let lines = elements(&svg, "line");
+    let file = repo_path("robots/ur5.toml");
+    for poly in elements(&svg, "polyline")
+        .iter()
+        .filter(|p| has_class(p, "series"))
+    {
+        let joint = &poly["data-joint"];
+        let quantity = &poly["data-quantity"];
+        let ji = model.joint_index(joint).unwrap();
+        let area = rects
+            .iter()
+            .find(|r| {
+                has_class(r, "plot-area")
+                    && r.get("data-joint") == Some(joint)
+                    && r.get("data-quantity") == Some(quantity)
+            })
+            .unwrap();
+        let (x, y, w, h) = (
+            f(area, "x"),
+            f(area, "y"),
+            f(area, "width"),
+            f(area, "height"),
+        );
+        let (t0, t1, v0, v1) = (
+            f(area, "data-t0"),
+            f(area, "data-t1"),
+            f(area, "data-v0"),
+            f(area, "data-v1"),
+        );
+        let px = |t: Real, v: Real| {
+            [
+                x + (t - t0) / (t1 - t0) * w,
+                y + h - (v - v0) / (v1 - v0) * h,
+            ]
+        };
+        let value = |s: &robosim::controller::RecordedSample| {
+            let v = match quantity.as_str() {
+                "position" => s.q[ji],
+                "velocity" => s.qd[ji],
+                _ => s.qdd[ji],
+            };
+            v.to_degrees()
+        };
+        let points: Vec<[Real; 2]> = poly["points"]
+            .split(' ')
+            .map(|p| {
+                let (a, b) = p.split_once(',').unwrap();
+                [a.parse().unwrap(), b.parse().unwrap()]
+            })
+            .collect();
+        assert_eq!(
+            points.len(),
+            samples.len(),
+            "{joint} {quantity}: one point per sample"
+        );
+        for (p, s) in points.iter().zip(&samples) {
+            let want = px(s.time, value(s));
+            assert!(
+                (p[0] - want[0]).abs() < 0.002 && (p[1] - want[1]).abs() < 0.002,
+                "{joint} {quantity} t = {}",
+                s.time
+            );
+        }
+        // Limits at the robot file's values (degrees), where the axis puts them.
+        let (lo, hi, vmax, amax) = file_limits(&file, joint);
+        let expected = match quantity.as_str() {
+            "position" => [lo, hi],
+            "velocity" => [-vmax, vmax],
+            _ => [-amax, amax],
+        };
+        let drawn: Vec<&Attrs> = lines
+            .iter()
+            .filter(|l| {
+                has_class(l, "limit")
+                    && l.get("data-joint") == Some(joint)
+                    && l.get("data-quantity") == Some(quantity)
+            })
+            .collect();
+        assert_eq!(drawn.len(), 2, "{joint} {quantity}");
+        for (l, want) in drawn.iter().zip(expected) {
+            assert!(
+                (f(l, "data-value") - want).abs() < 1e-9 * want.abs().max(1.0),
+                "{joint} {quantity}"
+            );
+            assert!((f(l, "y1") - px(t0, want)[1]).abs() < 0.002);
+        }
+    }
+    for name in ["speed.svg", "path.svg"] {
+        let svg = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        assert!(
+            elements(&svg, "polyline")
+                .iter()
+                .any(|p| has_class(p, "series")),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn script_picture_files_follow_the_program_file_rule() {
+    let dir = tmp();
+    for (call, message) in [
+        (r#"draw("../x.svg")"#, "refused"),
+        (r#"draw("x.jpg")"#, "refused"),
+        (r#"draw("x.svg", #{ view: "diagonal" })"#, "unknown view"),
+        (r#"plot_trajectory("p.svg")"#, "nothing recorded"),
+        (
+            r#"record(true); move_joints([0.0, -1.2, 1.0, -1.4, -1.57, 0.3]); plot_trajectory("p.svg", "torque")"#,
+            "unknown plot",
+        ),
+    ] {
+        let prog = dir.path().join("bad.rhai");
+        std::fs::write(&prog, format!("use_robot(\"ur5\");\n{call};\n")).unwrap();
+        let o = robosim(&["run", prog.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{call}");
+        assert!(stderr(&o).contains(message), "{call}: {}", stderr(&o));
+        assert!(stderr(&o).contains("bad.rhai:2:"), "{call}: {}", stderr(&o));
+    }
+    let left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, vec!["bad.rhai".to_string()]);
+}
