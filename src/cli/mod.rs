@@ -1,5 +1,5 @@
 //! The command line: argument parsing (clap) and the subcommands `run`, `repl`, `check`, `fk`,
-//! `ik`, `jacobian`, `log`, and the pictures `draw` and `workspace`.
+//! `ik`, `jacobian`, `log`, and the pictures `draw`, `plot` and `workspace`.
 //!
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
@@ -11,6 +11,7 @@ mod ik;
 mod jacobian;
 mod joints;
 mod log;
+mod plot;
 mod repl;
 mod run;
 mod workspace;
@@ -208,6 +209,20 @@ enum Command {
         #[arg(short, long, value_name = "FILE")]
         output: Option<PathBuf>,
     },
+    /// Plot a recording: joints against time, the TCP speed, or the TCP path.
+    Plot {
+        /// The MCAP recording (`robosim run --log`).
+        recording: PathBuf,
+        /// joints (position, velocity, acceleration), tcp (speed) or path (three views).
+        #[arg(long, default_value = "joints")]
+        what: String,
+        /// Robot file for the joint limits (default: the one the recording names).
+        #[arg(long, value_name = "FILE")]
+        robot: Option<PathBuf>,
+        /// Output file, .svg or .png (default: RECORDING-WHAT.svg beside the recording).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
     /// Map the reachable and dexterous workspace in a plane (sampled IK and FK).
     Workspace {
         /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
@@ -319,6 +334,12 @@ pub fn run() -> anyhow::Result<ExitCode> {
             output: output.as_deref(),
             size,
         }),
+        Command::Plot {
+            recording,
+            what,
+            robot,
+            output,
+        } => plot::plot(&recording, &what, robot.as_deref(), output.as_deref()),
         Command::Workspace {
             robot,
             plane,

@@ -233,8 +233,8 @@ impl Panel {
 
     /// Frame, grid, ticks and labels; `x_labels` prints the horizontal tick values.
     fn axes(&self, c: &mut Canvas, x_labels: bool, y_title: Option<&str>) -> Vec<Real> {
-        let xt = nice_ticks(self.t.0, self.t.1, (self.w / 90.0).max(2.0) as usize);
-        let yt = nice_ticks(self.v.0, self.v.1, (self.h / 35.0).max(2.0) as usize);
+        let xt = nice_ticks(self.t.0, self.t.1, (self.w / 70.0).max(3.0) as usize);
+        let yt = nice_ticks(self.v.0, self.v.1, (self.h / 25.0).max(4.0) as usize);
         for &t in &xt {
             let p = self.px(t, self.v.0);
             c.line(
