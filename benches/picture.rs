@@ -43,7 +43,9 @@ fn drawing(c: &mut Criterion) {
         ..DrawOptions::default()
     };
     let mut g = c.benchmark_group("robot drawing");
-    g.bench_function("adapter only (FK, shapes, cell)", |b| b.iter(|| black_box(scene())));
+    g.bench_function("adapter only (FK, shapes, cell)", |b| {
+        b.iter(|| black_box(scene()))
+    });
     g.bench_function("SVG", |b| {
         b.iter(|| black_box(encode(&draw_robot(&scene(), &opts), Format::Svg).unwrap()))
     });

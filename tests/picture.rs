@@ -332,7 +332,10 @@ fn bad_input_exits_2_with_a_clear_message_and_leaves_no_file() {
 
 /// Plane coordinates (m) of the cells of a workspace map, by class: each run rectangle is
 /// split back into cells of `cell` metres.
-fn workspace_cells(svg: &str) -> (Vec<(Real, Real)>, Vec<(Real, Real)>, Real) {
+/// Cell centres (u, v) in metres.
+type Cells = Vec<(Real, Real)>;
+
+fn workspace_cells(svg: &str) -> (Cells, Cells, Real) {
     let rects = elements(svg, "rect");
     let area = rects.iter().find(|r| has_class(r, "plot-area")).unwrap();
     let (x, y, w, h) = (

@@ -488,7 +488,10 @@ mod tests {
             .class("title")
             .data("x", 1);
         let s = c.to_svg();
-        assert!(s.contains(r#"<circle id="tcp" cx="1" cy="2" r="3" fill="#000000"/>"#), "{s}");
+        assert!(
+            s.contains(r##"<circle id="tcp" cx="1" cy="2" r="3" fill="#000000"/>"##),
+            "{s}"
+        );
         assert!(
             s.contains(r#"class="title" data-x="1""#) && s.contains("a&lt;b &amp; &quot;c&quot;")
         );

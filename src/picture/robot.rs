@@ -317,9 +317,9 @@ pub fn draw_robot(scene: &RobotScene, opts: &DrawOptions) -> Canvas {
     // Taught points: a small triad and the name.
     for (name, p) in &scene.points {
         let o = p.translation.vector;
-        for k in 0..3 {
+        for (k, color) in AXIS_COLORS.iter().enumerate() {
             let e = o + p.rotation * (Vec3::ith(k, 1.0) * triad * 0.45);
-            c.line(proj.px(&o), proj.px(&e), Style::stroke(AXIS_COLORS[k], 1.0));
+            c.line(proj.px(&o), proj.px(&e), Style::stroke(*color, 1.0));
         }
         let q = proj.px(&o);
         c.circle(q, 3.0, Style::fill(POINT))
@@ -335,11 +335,10 @@ pub fn draw_robot(scene: &RobotScene, opts: &DrawOptions) -> Canvas {
     }
 
     // The TCP triad.
-    let names = ["x", "y", "z"];
-    for k in 0..3 {
+    for (k, (color, name)) in AXIS_COLORS.iter().zip(["x", "y", "z"]).enumerate() {
         let e = tcp + scene.world_from_tcp.rotation * (Vec3::ith(k, 1.0) * triad);
-        c.arrow(proj.px(&tcp), proj.px(&e), AXIS_COLORS[k], 2.2, 9.0)
-            .class(format!("triad-{}", names[k]));
+        c.arrow(proj.px(&tcp), proj.px(&e), *color, 2.2, 9.0)
+            .class(format!("triad-{name}"));
     }
     c.circle(proj.px(&tcp), 3.5, Style::fill(TCP_COLOR))
         .id("tcp");
