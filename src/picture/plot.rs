@@ -649,9 +649,15 @@ mod tests {
             nice_ticks(0.0, 10.0, 5),
             vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
         );
+        // A range of 0.55 in about 5 steps: 0.11 rounds up to a step of 0.2.
         let t = nice_ticks(-0.13, 0.42, 5);
-        assert_eq!(t.first().copied(), Some(-0.1));
-        assert!(t.iter().all(|v| (-0.13..=0.42).contains(v)));
+        assert_eq!(t.len(), 3);
+        assert!(
+            t.iter()
+                .zip([0.0, 0.2, 0.4])
+                .all(|(a, b)| (a - b).abs() < 1e-12),
+            "{t:?}"
+        );
         assert_eq!(tick_label(0.30000000000000004, &t), "0.3");
         assert_eq!(tick_label(-0.0, &[0.0, 1.0]), "0");
     }

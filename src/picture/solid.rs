@@ -56,8 +56,17 @@ pub fn convex_hull(mut pts: Vec<P2>) -> Vec<P2> {
     }
     let cross = |o: P2, a: P2, b: P2| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
     let mut hull: Vec<P2> = Vec::with_capacity(pts.len() + 1);
-    for &p in pts.iter().chain(pts.iter().rev().skip(1)) {
+    // Lower chain left to right, then upper chain right to left; the upper pass never pops
+    // into the lower chain.
+    for &p in &pts {
         while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(p);
+    }
+    let lower = hull.len() + 1;
+    for &p in pts.iter().rev().skip(1) {
+        while hull.len() >= lower && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
             hull.pop();
         }
         hull.push(p);
