@@ -10,6 +10,7 @@ mod fk;
 mod ik;
 mod jacobian;
 mod joints;
+mod live;
 mod log;
 mod plot;
 mod repl;
@@ -107,6 +108,8 @@ enum Command {
         args: ScriptArgs,
         #[command(flatten)]
         log: LogArgs,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// The teach-in REPL: jog, teach, try moves, and save the session as a program.
     Repl {
@@ -118,6 +121,8 @@ enum Command {
         /// Record the session to this MCAP file (simulated time).
         #[arg(long, value_name = "FILE")]
         log: Option<PathBuf>,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// Inspect, export and repair MCAP recordings.
     Log {
@@ -257,8 +262,18 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { script, args, log } => {
+        Command::Run {
+            script,
+            args,
+            log,
+            live,
+        } => {
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
             let opts = robosim::script::ScriptOptions {
+                live,
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
                     joints_every: log.log_every.max(1),
@@ -269,13 +284,25 @@ pub fn run() -> anyhow::Result<ExitCode> {
             };
             run::run(&script, &opts)
         }
-        Command::Repl { args, points, log } => repl::repl(
-            robosim::script::ScriptOptions {
-                log,
-                ..args.options()
-            },
+        Command::Repl {
+            args,
             points,
-        ),
+            log,
+            live,
+        } => {
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
+            repl::repl(
+                robosim::script::ScriptOptions {
+                    log,
+                    live,
+                    ..args.options()
+                },
+                points,
+            )
+        }
         Command::Log { command } => match command {
             LogCommand::Info { file } => log::info(&file),
             LogCommand::Export {

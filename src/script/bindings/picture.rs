@@ -87,8 +87,8 @@ fn draw_to(cell: &SharedCell, dir: Option<&Path>, file: &str, opts: &DrawOptions
             ctl.world(),
             ctl.points(),
         ))?;
-        draw_robot(&scene, opts)
-    });
+        Fallible::Ok(draw_robot(&scene, opts))
+    })?;
     lift(save(&canvas, &path))
 }
 
@@ -122,8 +122,8 @@ fn plot_to(cell: &SharedCell, dir: Option<&Path>, file: &str, what: &str) -> Fal
             ctl.points(),
             &title,
         );
-        lift(kind.plot(&t))?
-    });
+        lift(kind.plot(&t))
+    })?;
     lift(save(&canvas, &path))
 }
 
