@@ -6,13 +6,17 @@
 //!   collision checker sees them), the cell's obstacles, the held object and taught points.
 //! * [`trajectory_of_samples`]: the controller's in-memory recording (`record(true)`) as
 //!   joint and TCP series; the TCP speed is the finite difference of the recorded positions.
+//! * [`trajectory_of_recording`]: a recording file read back by [`crate::log::read_samples`]:
+//!   joints in the robot file's order with its limits, the TCP in the world with its recorded
+//!   speed, move starts labelled with their command and script line, the taught points.
 
 use crate::controller::{RecordedSample, TaughtPoint};
 use crate::kinematics::{forward_kinematics, FkData, KinematicsError};
+use crate::log::Samples;
 use crate::math::{Pose, Real};
 use crate::model::RobotModel;
 use crate::picture::{
-    BodyKind, JointSeries, JointValue, LinkFrame, RobotScene, SceneBody, Trajectory,
+    BodyKind, JointSeries, JointValue, LinkFrame, MoveMark, RobotScene, SceneBody, Trajectory,
 };
 use crate::world::{Owner, RobotShape, World};
 
@@ -188,4 +192,93 @@ pub fn trajectory_of_samples(
             .collect(),
         zones: Vec::new(),
     }
+}
+
+/// A joint of the robot file that the recording does not have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("joint {joint} of robot {robot} is not in the recording (it has {})", recorded.join(", "))]
+pub struct MissingJoint {
+    pub joint: String,
+    pub robot: String,
+    pub recorded: Vec<String>,
+}
+
+/// A recording read back as plain samples ([`crate::log::read_samples`]) as a [`Trajectory`]:
+/// the joints of `model` (matched by name, in the model's order; none without a model) with
+/// the model's limits, the
+/// TCP in the world with the speed the recording states, a move mark at each move's start
+/// labelled `COMMAND line N`, and each taught point where the recording last shows it. No
+/// zones: a recording does not carry the zone radii.
+pub fn trajectory_of_recording(
+    model: Option<&RobotModel>,
+    samples: &Samples,
+    title: &str,
+) -> Result<Trajectory, MissingJoint> {
+    let index: Vec<usize> = model
+        .map(|m| m.joints.as_slice())
+        .unwrap_or_default()
+        .iter()
+        .map(|j| {
+            samples.joint(&j.name).ok_or_else(|| MissingJoint {
+                joint: j.name.clone(),
+                robot: model.map(|m| m.name.clone()).unwrap_or_default(),
+                recorded: samples.joint_names.clone(),
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let n = samples.cycles.len();
+    let column = |pick: fn(&crate::log::CycleSample) -> &Vec<Real>, k: usize| -> Vec<Real> {
+        samples
+            .cycles
+            .iter()
+            .map(|c| pick(c).get(k).copied().unwrap_or(Real::NAN))
+            .collect()
+    };
+    let joints = match model {
+        Some(m) => joint_series(
+            m,
+            index.iter().map(|&k| column(|c| &c.q, k)).collect(),
+            index.iter().map(|&k| column(|c| &c.qd, k)).collect(),
+            index.iter().map(|&k| column(|c| &c.qdd, k)).collect(),
+        ),
+        None => Vec::new(),
+    };
+    let time: Vec<Real> = samples.cycles.iter().map(|c| c.time).collect();
+    let mut tcp_position = Vec::with_capacity(n);
+    let mut tcp_speed = Vec::with_capacity(n);
+    for c in &samples.cycles {
+        tcp_position.push(c.world_from_tcp.translation.vector);
+        tcp_speed.push(c.speed);
+    }
+    let mut points: Vec<(String, crate::math::Vec3)> = Vec::new();
+    for p in &samples.points {
+        let at = p.world_from_point.translation.vector;
+        match points.iter_mut().find(|(name, _)| *name == p.name) {
+            Some(known) => known.1 = at,
+            None => points.push((p.name.clone(), at)),
+        }
+    }
+    Ok(Trajectory {
+        title: title.to_string(),
+        joints,
+        tcp_time: time.clone(),
+        time,
+        tcp_position,
+        tcp_speed,
+        frame: "world".into(),
+        moves: samples
+            .moves
+            .iter()
+            .map(|m| MoveMark {
+                time: m.start,
+                label: if m.line > 0 {
+                    format!("{} line {}", m.command, m.line)
+                } else {
+                    m.command.clone()
+                },
+            })
+            .collect(),
+        points,
+        zones: Vec::new(),
+    })
 }

@@ -278,6 +278,35 @@ fn bad_input_exits_2_with_a_clear_message_and_leaves_no_file() {
         d.join("folder.svg"),
     );
     std::fs::create_dir(&folder).unwrap();
+    // Recordings: one without joint states (a program that never uses a robot), one that is
+    // not MCAP, one missing; and a real one, kept outside `d` (which must stay empty).
+    let recs = tmp();
+    let (no_joints, not_mcap, missing_rec, rec) = (
+        recs.path().join("no-joints.mcap"),
+        recs.path().join("text.mcap"),
+        recs.path().join("missing.mcap"),
+        recs.path().join("moves.mcap"),
+    );
+    let prog = recs.path().join("p.rhai");
+    std::fs::write(&prog, "print(\"no robot here\");\n").unwrap();
+    run_ok(&[
+        "run",
+        prog.to_str().unwrap(),
+        "--log",
+        no_joints.to_str().unwrap(),
+    ]);
+    std::fs::write(
+        &prog,
+        "use_robot(\"ur5\");\nmove_joints([0.1, -1.2, 1.0, -1.4, -1.57, 0.3]);\n",
+    )
+    .unwrap();
+    run_ok(&[
+        "run",
+        prog.to_str().unwrap(),
+        "--log",
+        rec.to_str().unwrap(),
+    ]);
+    std::fs::write(&not_mcap, "time,x\n0,1\n").unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
             vec!["draw", "ur5", "--view", "perspective", "-o", o],
@@ -314,6 +343,60 @@ fn bad_input_exits_2_with_a_clear_message_and_leaves_no_file() {
         (
             vec!["workspace", bad_robot.to_str().unwrap(), "-o", o],
             "bad.toml:7:",
+        ),
+        (
+            vec!["plot", no_joints.to_str().unwrap(), "-o", o],
+            "has no joint states",
+        ),
+        (
+            vec!["plot", not_mcap.to_str().unwrap(), "-o", o],
+            "not an MCAP recording",
+        ),
+        (
+            vec!["plot", missing_rec.to_str().unwrap(), "-o", o],
+            "no such file",
+        ),
+        (
+            vec![
+                "plot",
+                no_joints.to_str().unwrap(),
+                "--what",
+                "torque",
+                "-o",
+                o,
+            ],
+            "unknown plot",
+        ),
+        (
+            vec![
+                "plot",
+                rec.to_str().unwrap(),
+                "--robot",
+                bad_robot.to_str().unwrap(),
+                "-o",
+                o,
+            ],
+            "bad.toml:7:",
+        ),
+        (
+            vec![
+                "plot",
+                rec.to_str().unwrap(),
+                "--robot",
+                "planar_2r",
+                "-o",
+                o,
+            ],
+            "joint j1 of robot planar_2r is not in the recording",
+        ),
+        (
+            vec![
+                "plot",
+                rec.to_str().unwrap(),
+                "-o",
+                "/nonexistent-dir/x.svg",
+            ],
+            "cannot write picture",
         ),
     ];
     for (args, message) in cases {
@@ -650,4 +733,337 @@ fn script_picture_files_follow_the_program_file_rule() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert_eq!(left, vec!["bad.rhai".to_string()]);
+}
+
+/// A CSV file (as `robosim log export --csv` writes it, RFC 4180 quoting) as a header and rows.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    let (mut row, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = text.chars().peekable();
+    while let Some(ch) = chars.next() {
+        match (ch, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cell.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => row.push(std::mem::take(&mut cell)),
+            ('\n', false) => {
+                row.push(std::mem::take(&mut cell));
+                rows.push(std::mem::take(&mut row));
+            }
+            (c, _) => cell.push(c),
+        }
+    }
+    if !cell.is_empty() || !row.is_empty() {
+        row.push(cell);
+        rows.push(row);
+    }
+    let header = rows.remove(0);
+    (header, rows)
+}
+
+/// A topic of a recording as numeric columns by name, through `robosim log export --csv`.
+fn csv_columns(recording: &Path, topic: &str, dir: &Path) -> HashMap<String, Vec<Real>> {
+    let csv = dir.join(format!(
+        "{}.csv",
+        topic.trim_start_matches('/').replace('/', "_")
+    ));
+    run_ok(&[
+        "log",
+        "export",
+        recording.to_str().unwrap(),
+        "--topic",
+        topic,
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&csv);
+    header
+        .iter()
+        .enumerate()
+        .map(|(k, h)| {
+            let col = rows
+                .iter()
+                .map(|r| r[k].parse().unwrap_or(Real::NAN))
+                .collect();
+            (h.clone(), col)
+        })
+        .collect()
+}
+
+/// A `<rect class="plot-area">`'s data → pixel map.
+struct Area {
+    x: Real,
+    y: Real,
+    w: Real,
+    h: Real,
+    t: (Real, Real),
+    v: (Real, Real),
+}
+
+impl Area {
+    fn of(a: &Attrs) -> Area {
+        Area {
+            x: f(a, "x"),
+            y: f(a, "y"),
+            w: f(a, "width"),
+            h: f(a, "height"),
+            t: (f(a, "data-t0"), f(a, "data-t1")),
+            v: (f(a, "data-v0"), f(a, "data-v1")),
+        }
+    }
+
+    fn px(&self, t: Real, v: Real) -> [Real; 2] {
+        [
+            self.x + (t - self.t.0) / (self.t.1 - self.t.0) * self.w,
+            self.y + self.h - (v - self.v.0) / (self.v.1 - self.v.0) * self.h,
+        ]
+    }
+}
+
+fn points_of(poly: &Attrs) -> Vec<[Real; 2]> {
+    poly["points"]
+        .split(' ')
+        .map(|p| {
+            let (a, b) = p.split_once(',').unwrap();
+            [a.parse().unwrap(), b.parse().unwrap()]
+        })
+        .collect()
+}
+
+#[test]
+fn plot_of_a_recording_shows_its_samples_limits_moves_and_path() {
+    let dir = tmp();
+    let d = dir.path();
+    let rec = d.join("pp.mcap");
+    run_ok(&[
+        "run",
+        "scripts/pick_place.rhai",
+        "--log",
+        rec.to_str().unwrap(),
+    ]);
+    let joints_svg = d.join("joints.svg");
+    let path_svg = d.join("path.svg");
+    run_ok(&[
+        "plot",
+        rec.to_str().unwrap(),
+        "-o",
+        joints_svg.to_str().unwrap(),
+    ]);
+    run_ok(&[
+        "plot",
+        rec.to_str().unwrap(),
+        "--what",
+        "path",
+        "-o",
+        path_svg.to_str().unwrap(),
+    ]);
+    // The recording read back through the CSV export, not through the plot's reader.
+    let js = csv_columns(&rec, "/joint_states", d);
+    let tcp = csv_columns(&rec, "/tcp", d);
+    let time = &js["time"];
+    assert!(time.len() > 4000, "{} samples", time.len());
+
+    let svg = std::fs::read_to_string(&joints_svg).unwrap();
+    let rects = elements(&svg, "rect");
+    let lines = elements(&svg, "line");
+    let file = repo_path("robots/ur5.toml");
+    let series: Vec<Attrs> = elements(&svg, "polyline")
+        .into_iter()
+        .filter(|p| has_class(p, "series"))
+        .collect();
+    assert_eq!(
+        series.len(),
+        18,
+        "6 joints × position, velocity, acceleration"
+    );
+    for poly in &series {
+        let (joint, quantity) = (&poly["data-joint"], &poly["data-quantity"]);
+        let area = Area::of(
+            rects
+                .iter()
+                .find(|r| {
+                    has_class(r, "plot-area")
+                        && r.get("data-joint") == Some(joint)
+                        && r.get("data-quantity") == Some(quantity)
+                })
+                .unwrap(),
+        );
+        let values: Vec<Real> = js[&format!("{quantity}.{joint}")]
+            .iter()
+            .map(|v| v.to_degrees())
+            .collect();
+        let want: Vec<[Real; 2]> = time
+            .iter()
+            .zip(&values)
+            .map(|(t, v)| area.px(*t, *v))
+            .collect();
+        let drawn = points_of(poly);
+        assert!(
+            drawn.len() < want.len(),
+            "{joint} {quantity}: {} samples over {} px are decimated",
+            want.len(),
+            area.w
+        );
+        // Every drawn point is a recorded sample, in time order.
+        let mut k = 0;
+        for p in &drawn {
+            while k < want.len()
+                && ((want[k][0] - p[0]).abs() > 0.002 || (want[k][1] - p[1]).abs() > 0.002)
+            {
+                k += 1;
+            }
+            assert!(k < want.len(), "{joint} {quantity}: {p:?} is no sample");
+        }
+        // Each pixel column's lowest and highest sample is drawn: peaks survive.
+        let cols = area.w.round() as usize;
+        let mut extremes: HashMap<usize, (Real, Real)> = HashMap::new();
+        for (t, v) in time.iter().zip(&values) {
+            let col = (((t - area.t.0) / (area.t.1 - area.t.0) * cols as Real).floor() as usize)
+                .min(cols - 1);
+            let e = extremes.entry(col).or_insert((*v, *v));
+            e.0 = e.0.min(*v);
+            e.1 = e.1.max(*v);
+        }
+        for (col, (lo, hi)) in extremes {
+            for v in [lo, hi] {
+                let y = area.px(area.t.0, v)[1];
+                let x0 = area.x + col as Real / cols as Real * area.w;
+                let x1 = area.x + (col + 1) as Real / cols as Real * area.w;
+                assert!(
+                    drawn.iter().any(|p| p[0] >= x0 - 0.01
+                        && p[0] <= x1 + 0.01
+                        && (p[1] - y).abs() < 0.002),
+                    "{joint} {quantity}: column {col}'s extreme {v} is not drawn"
+                );
+            }
+        }
+        // Limits at the robot file's values.
+        let (lo, hi, vmax, amax) = file_limits(&file, joint);
+        let expected = match quantity.as_str() {
+            "position" => [lo, hi],
+            "velocity" => [-vmax, vmax],
+            _ => [-amax, amax],
+        };
+        let limit_values: Vec<Real> = lines
+            .iter()
+            .filter(|l| {
+                has_class(l, "limit")
+                    && l.get("data-joint") == Some(joint)
+                    && l.get("data-quantity") == Some(quantity)
+            })
+            .map(|l| {
+                assert!((f(l, "y1") - area.px(0.0, f(l, "data-value"))[1]).abs() < 0.002);
+                f(l, "data-value")
+            })
+            .collect();
+        assert_eq!(limit_values.len(), 2);
+        for (got, want) in limit_values.iter().zip(expected) {
+            assert!(
+                (got - want).abs() < 1e-9 * want.abs().max(1.0),
+                "{joint} {quantity}"
+            );
+        }
+    }
+    // Move boundaries: a line at each start the controller logged, labelled with the command
+    // and script line.
+    let (header, rows) = read_csv(&{
+        let p = d.join("log.csv");
+        run_ok(&[
+            "log",
+            "export",
+            rec.to_str().unwrap(),
+            "--topic",
+            "/log",
+            "--csv",
+            p.to_str().unwrap(),
+        ]);
+        p
+    });
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let starts: Vec<(Real, String)> = rows
+        .iter()
+        .filter(|r| r[col("message")].contains(" started: "))
+        .map(|r| {
+            let command = r[col("message")].split(' ').next().unwrap().to_string();
+            (
+                r[col("time")].parse().unwrap(),
+                format!("{command} line {}", r[col("line")]),
+            )
+        })
+        .collect();
+    assert!(starts.len() >= 10);
+    let first_area = Area::of(
+        rects
+            .iter()
+            .find(|r| {
+                has_class(r, "plot-area")
+                    && r.get("data-joint").map(String::as_str) == Some("shoulder_pan")
+                    && r.get("data-quantity").map(String::as_str) == Some("position")
+            })
+            .unwrap(),
+    );
+    let move_x: Vec<Real> = lines
+        .iter()
+        .filter(|l| has_class(l, "move"))
+        .map(|l| f(l, "x1"))
+        .collect();
+    for (t, _) in &starts {
+        let x = first_area.px(*t, 0.0)[0];
+        assert!(
+            move_x.iter().any(|m| (m - x).abs() < 0.002),
+            "a move starting at {t} s is marked"
+        );
+    }
+    assert!(
+        svg.contains(&format!(">{}<", starts[0].1)),
+        "{}",
+        starts[0].1
+    );
+
+    // The path: every TCP sample lies within half a pixel of a drawn vertex, in each view;
+    // the taught points are drawn.
+    let svg = std::fs::read_to_string(&path_svg).unwrap();
+    let rects = elements(&svg, "rect");
+    for (view, a, b) in [("top", "x", "y"), ("front", "x", "z"), ("side", "y", "z")] {
+        let area = Area::of(
+            rects
+                .iter()
+                .find(|r| {
+                    has_class(r, "plot-area")
+                        && r.get("data-view").map(String::as_str) == Some(view)
+                })
+                .unwrap(),
+        );
+        let poly = elements(&svg, "polyline")
+            .into_iter()
+            .find(|p| {
+                has_class(p, "series") && p.get("data-view").map(String::as_str) == Some(view)
+            })
+            .unwrap();
+        let drawn = points_of(&poly);
+        let (us, vs) = (
+            &tcp[&format!("position.{a}")],
+            &tcp[&format!("position.{b}")],
+        );
+        for (u, v) in us.iter().zip(vs) {
+            let q = area.px(*u, *v);
+            assert!(
+                drawn
+                    .iter()
+                    .any(|p| (p[0] - q[0]).hypot(p[1] - q[1]) <= 0.5 + 1e-6),
+                "{view}: TCP sample ({u}, {v}) is not on the drawn path"
+            );
+        }
+    }
+    let names: Vec<String> = elements(&svg, "circle")
+        .iter()
+        .filter(|c| has_class(c, "point"))
+        .map(|c| c["data-name"].clone())
+        .collect();
+    for n in ["home", "above_pick", "above_place"] {
+        assert!(names.iter().any(|m| m == n), "{n} in {names:?}");
+    }
 }

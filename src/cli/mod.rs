@@ -221,9 +221,10 @@ enum Command {
         /// joints (position, velocity, acceleration), tcp (speed) or path (three views).
         #[arg(long, default_value = "joints")]
         what: String,
-        /// Robot file for the joint limits (default: the one the recording names).
+        /// Robot file (or a name in robots/) for the joint limits (default: the one the
+        /// recording names).
         #[arg(long, value_name = "FILE")]
-        robot: Option<PathBuf>,
+        robot: Option<String>,
         /// Output file, .svg or .png (default: RECORDING-WHAT.svg beside the recording).
         #[arg(short, long, value_name = "FILE")]
         output: Option<PathBuf>,

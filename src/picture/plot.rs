@@ -120,6 +120,8 @@ const MOVE: Color = Color(120, 120, 160);
 const CURVE: Color = Color(31, 119, 180);
 const POINT: Color = Color(0, 150, 120);
 const ZONE: Color = Color(230, 150, 30);
+/// Least distance (px) between two move labels: a 9 px text rotated by 45°.
+const MOVE_LABEL_GAP: Real = 12.0;
 
 /// Tick positions covering `[lo, hi]`: multiples of 1, 2 or 5 × 10^k, about `n` of them.
 pub fn nice_ticks(lo: Real, hi: Real, n: usize) -> Vec<Real> {
@@ -350,9 +352,16 @@ fn title(c: &mut Canvas, text: &str, sub: &str) {
     }
 }
 
+/// A dashed line at each move's start; with `labels`, the command and line beside it, left
+/// out where it would overlap the previous label (its line stays).
 fn move_lines(c: &mut Canvas, p: &Panel, moves: &[MoveMark], labels: bool) {
+    let mut last_label = Real::NEG_INFINITY;
     for m in moves.iter().filter(|m| m.time >= p.t.0 && m.time <= p.t.1) {
         let x = p.px(m.time, 0.0)[0];
+        let labels = labels && x - last_label >= MOVE_LABEL_GAP;
+        if labels {
+            last_label = x;
+        }
         c.line(
             [x, p.y],
             [x, p.y + p.h],
@@ -397,7 +406,7 @@ pub fn plot_joints(tr: &Trajectory) -> Result<Canvas, PictureError> {
     }
     let (t0, t1) =
         time_range(&tr.time).ok_or_else(|| PictureError::NoData("no sample time".into()))?;
-    let (width, row_h, top, bottom) = (1200.0, 135.0, 100.0, 45.0);
+    let (width, row_h, top, bottom) = (1200.0, 135.0, 130.0, 45.0);
     let height = top + row_h * tr.joints.len() as Real + bottom;
     let mut c = Canvas::new(width as u32, height as u32);
     title(
@@ -439,7 +448,7 @@ pub fn plot_joints(tr: &Trajectory) -> Result<Canvas, PictureError> {
             p.axes(&mut c, last, Some(&format!("{} ({})", j.name, units[k])));
             if r == 0 {
                 c.text(
-                    [p.x + p.w / 2.0, top - 42.0],
+                    [p.x + p.w / 2.0, top - 72.0],
                     names[k],
                     12.0,
                     Anchor::Middle,
