@@ -4,6 +4,7 @@
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
 
+mod batch;
 mod check;
 mod draw;
 mod fk;
@@ -12,6 +13,7 @@ mod jacobian;
 mod joints;
 mod live;
 mod log;
+mod manifest;
 mod plot;
 mod repl;
 mod run;
@@ -135,6 +137,8 @@ enum Command {
         paths: Vec<PathBuf>,
         #[command(flatten)]
         args: ScriptArgs,
+        #[command(flatten)]
+        check: check::CheckArgs,
     },
     /// Forward kinematics: print the TCP pose for given joint values.
     Fk {
@@ -314,7 +318,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             } => log::export(&file, &topic, out.as_deref()),
             LogCommand::Recover { input, output } => log::recover(&input, &output),
         },
-        Command::Check { paths, args } => check::check(&paths, &args.options()),
+        Command::Check { paths, args, check } => check::check(&paths, &args.options(), &check),
         Command::Fk {
             robot,
             joints,
