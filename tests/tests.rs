@@ -43,3 +43,5 @@ mod repl;
 mod first_hour;
 // The Robotics Toolbox's trajectory functions and the controller's exact recorded rates.
 mod traj;
+// Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
+mod picture;

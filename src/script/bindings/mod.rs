@@ -14,6 +14,7 @@ mod frames;
 mod ik;
 mod io;
 mod math;
+mod picture;
 mod robot;
 pub(crate) mod tasks;
 pub(crate) mod teach;
@@ -61,7 +62,7 @@ pub fn register_all(
     math::register(engine);
     frames::register(engine);
     robot::register(engine, files.clone());
-    let cell = controller::Cell::new(files, program_dir);
+    let cell = controller::Cell::new(files, program_dir.clone());
     controller::register(engine, cell.clone());
     world::register(engine, cell.clone());
     advice::register(engine, cell.clone());
@@ -71,6 +72,7 @@ pub fn register_all(
     display::register(engine);
     format::register(engine);
     traj::register(engine);
+    picture::register(engine, cell.clone(), program_dir);
     cell
 }
 
