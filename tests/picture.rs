@@ -1010,10 +1010,11 @@ fn plot_of_a_recording_shows_its_samples_limits_moves_and_path() {
         .filter(|l| has_class(l, "move"))
         .map(|l| f(l, "x1"))
         .collect();
+    // Every start is marked: by its own line, or by one drawn less than half a pixel before.
     for (t, _) in &starts {
         let x = first_area.px(*t, 0.0)[0];
         assert!(
-            move_x.iter().any(|m| (m - x).abs() < 0.002),
+            move_x.iter().any(|m| m - x < 0.002 && x - m < 0.502),
             "a move starting at {t} s is marked"
         );
     }

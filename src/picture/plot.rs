@@ -353,11 +353,18 @@ fn title(c: &mut Canvas, text: &str, sub: &str) {
 }
 
 /// A dashed line at each move's start; with `labels`, the command and line beside it, left
-/// out where it would overlap the previous label (its line stays).
+/// out where it would overlap the previous label (its line stays). A start less than half a
+/// pixel after the last line drawn is covered by that line and draws none: an hour of short
+/// moves would otherwise be tens of thousands of lines on a plot a few hundred pixels wide.
 fn move_lines(c: &mut Canvas, p: &Panel, moves: &[MoveMark], labels: bool) {
     let mut last_label = Real::NEG_INFINITY;
+    let mut last_line = Real::NEG_INFINITY;
     for m in moves.iter().filter(|m| m.time >= p.t.0 && m.time <= p.t.1) {
         let x = p.px(m.time, 0.0)[0];
+        if x - last_line < 0.5 {
+            continue;
+        }
+        last_line = x;
         let labels = labels && x - last_label >= MOVE_LABEL_GAP;
         if labels {
             last_label = x;
@@ -669,6 +676,44 @@ mod tests {
         );
         assert_eq!(tick_label(0.30000000000000004, &t), "0.3");
         assert_eq!(tick_label(-0.0, &[0.0, 1.0]), "0");
+    }
+
+    #[test]
+    fn an_hour_of_short_moves_draws_at_most_one_move_line_per_half_pixel() {
+        let time: Vec<Real> = (0..3601).map(Real::from).collect();
+        let tr = Trajectory {
+            tcp_speed: vec![0.1; time.len()],
+            tcp_position: vec![Vec3::zeros(); time.len()],
+            tcp_time: time.clone(),
+            time,
+            // A move every 36 ms: 100 000 starts.
+            moves: (0..100_000)
+                .map(|i| MoveMark {
+                    time: i as Real * 0.036,
+                    label: format!("LIN line {i}"),
+                })
+                .collect(),
+            ..Trajectory::default()
+        };
+        let c = plot_tcp_speed(&tr).unwrap();
+        let xs: Vec<Real> = c
+            .items
+            .iter()
+            .filter(|i| i.class.as_deref() == Some("move"))
+            .map(|i| match &i.prim {
+                super::super::canvas::Prim::Line { a, .. } => a[0],
+                _ => panic!("a move mark is a line"),
+            })
+            .collect();
+        // Lines at least half a pixel apart, so no more than two per pixel of the plot's width.
+        assert!(xs.len() <= 2 * c.width as usize, "{} lines", xs.len());
+        assert!(xs.windows(2).all(|w| w[1] - w[0] >= 0.5));
+        // Still a line in nearly every pixel column the moves cover.
+        assert!(
+            xs.len() as Real > 0.9 * (xs[xs.len() - 1] - xs[0]),
+            "{} lines",
+            xs.len()
+        );
     }
 
     #[test]
