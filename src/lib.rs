@@ -14,6 +14,8 @@
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
 //! | [`repl`]       | `robosim repl`, the teach-in REPL (the only layer naming rustyline)  |
 //! | [`cli`]        | the `robosim` command line                                           |
+//! | [`files`]      | which files a script or data file may reach, size caps, safe outputs |
+//! | [`interrupt`]  | the process-wide stop request (Ctrl-C) long computations check       |
 //!
 //! Dependencies point downwards: `math` ← `geometry` ← `model` ← `kinematics` ← `script` ← `cli`;
 //! `motion` uses `math` only (plain math on time and paths); `log` sees plain data (`math`
@@ -22,7 +24,9 @@
 
 pub mod capture;
 pub mod controller;
+pub mod files;
 pub mod geometry;
+pub mod interrupt;
 pub mod kinematics;
 pub mod log;
 pub mod math;

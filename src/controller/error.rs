@@ -2,7 +2,7 @@
 //! path (fraction and time since the move started). The script layer adds the script line.
 
 use crate::kinematics::ik::IkError;
-use crate::math::Real;
+use crate::math::{fmt_fixed, fmt_real, Real};
 use crate::model::fmt_joint;
 
 /// Where on a move something happened.
@@ -107,6 +107,17 @@ pub enum ControllerError {
         /// The required minimum clearance (m), 0 without one.
         min_clearance: Real,
         at: PathPoint,
+    },
+    #[error("{command}: interrupted")]
+    Interrupted { command: &'static str },
+    #[error("{command}: {} s more would pass the program's simulated-time limit of {} s (the clock is at {} s); raise it with --max-sim-time", fmt_real(*.needed), fmt_real(*.limit), fmt_fixed(*.time, 3))]
+    TimeLimit {
+        command: &'static str,
+        /// Simulated seconds the command needed.
+        needed: Real,
+        /// The clock when it was given (s).
+        time: Real,
+        limit: Real,
     },
     #[error("{0}")]
     World(#[from] crate::world::WorldError),

@@ -56,6 +56,23 @@ pub enum CollisionMode {
 /// Default interpolation cycle (s).
 pub const DEFAULT_CYCLE_TIME: Real = 0.004;
 
+/// Most interpolation cycles one move may take (1000 s at the default 4 ms cycle): a
+/// longer move (a speed of nearly 0, a move of days) is an error before anything is planned
+/// or allocated.
+pub const MAX_MOVE_CYCLES: usize = 250_000;
+/// Most cycles kept in memory by [`Controller::set_recording`] (400 s at 4 ms); a move or
+/// wait that would pass it is an error (clear or stop the recording first).
+pub const MAX_RECORDED_CYCLES: usize = 100_000;
+/// Most taught points one controller keeps.
+pub const MAX_POINTS: usize = 10_000;
+/// Lowest speed override (%): KUKA's smallest override step.
+pub const MIN_OVERRIDE_PERCENT: Real = 1.0;
+/// Lowest PTP velocity and acceleration fraction of the joints' maxima.
+pub const MIN_PTP_FRACTION: Real = 1e-3;
+/// Lowest LIN/CIRC speed (m/s) and acceleration (m/s²), and orientation speed (rad/s) and
+/// acceleration (rad/s²): 0.1 mm/s, 0.1 mm/s², 1e-4 rad/s (0.006°/s), 1e-4 rad/s².
+pub const MIN_CARTESIAN_RATE: Real = 1e-4;
+
 /// Program speeds, changed by `speed(...)`-style commands.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Speeds {
@@ -238,6 +255,10 @@ pub struct Controller {
     warnings: Vec<ControllerError>,
     /// Where the commands now being given come from ([`Controller::set_origin`]).
     origin: Option<Origin>,
+    /// Index of each taught point in `points`, by name.
+    point_index: std::collections::HashMap<String, usize>,
+    /// The simulated time (s) no move or wait may pass ([`Controller::set_time_limit`]).
+    time_limit: Real,
 }
 
 /// A recorded cycle (owned), for scripts and tests.
@@ -287,8 +308,64 @@ impl Controller {
             collision_step: DEFAULT_COLLISION_STEP,
             warnings: Vec::new(),
             origin: None,
+            point_index: std::collections::HashMap::new(),
+            time_limit: Real::INFINITY,
             model,
         }
+    }
+
+    /// Sets the simulated time (s since the controller started) that no move or wait may
+    /// pass: one that would is an error before it starts, and the robot stays where it is.
+    /// Unlimited ([`Real::INFINITY`]) unless set; the script layer sets the program's limit.
+    pub fn set_time_limit(&mut self, seconds: Real) -> Result<(), ControllerError> {
+        if !(seconds > 0.0) {
+            return Err(invalid(
+                "time limit",
+                format!(
+                    "the simulated-time limit must be a positive number of seconds, got {seconds}"
+                ),
+            ));
+        }
+        self.time_limit = seconds;
+        Ok(())
+    }
+
+    /// The simulated-time limit (s); [`Real::INFINITY`] when unlimited.
+    pub fn time_limit(&self) -> Real {
+        self.time_limit
+    }
+
+    /// An error if running `cycles` more cycles would pass the time limit or overfill the
+    /// in-memory recording; `Interrupted` if a stop was requested.
+    pub(super) fn check_budget(
+        &self,
+        command: &'static str,
+        cycles: usize,
+    ) -> Result<(), ControllerError> {
+        if crate::interrupt::requested() {
+            return Err(ControllerError::Interrupted { command });
+        }
+        let end = self.time + cycles as Real * self.cycle_time;
+        if end > self.time_limit * (1.0 + 1e-12) {
+            return Err(ControllerError::TimeLimit {
+                command,
+                needed: cycles as Real * self.cycle_time,
+                time: self.time,
+                limit: self.time_limit,
+            });
+        }
+        if let Some(r) = &self.recording {
+            if r.len() + cycles > MAX_RECORDED_CYCLES {
+                return Err(invalid(
+                    command,
+                    format!(
+                        "record(true) keeps at most {MAX_RECORDED_CYCLES} cycles in memory; {} are kept and this would add {cycles} (clear_trajectory() or record(false) first)",
+                        r.len()
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Sets where the following commands come from (a script line), or clears it: their
@@ -353,18 +430,27 @@ impl Controller {
     /// Changes the program speeds (validated).
     pub fn set_speeds(&mut self, s: Speeds) -> Result<(), ControllerError> {
         let cmd = "speed";
-        if !(s.override_percent > 0.0 && s.override_percent <= 100.0) {
+        if !(s.override_percent >= MIN_OVERRIDE_PERCENT && s.override_percent <= 100.0) {
             return Err(invalid(
                 cmd,
-                format!("override {} % is outside (0, 100] %", s.override_percent),
+                format!(
+                    "override {} % is outside [{MIN_OVERRIDE_PERCENT}, 100] %",
+                    crate::math::fmt_real(s.override_percent)
+                ),
             ));
         }
         for (what, v) in [
             ("PTP velocity fraction", s.ptp_velocity),
             ("PTP acceleration fraction", s.ptp_acceleration),
         ] {
-            if !(v > 0.0 && v <= 1.0) {
-                return Err(invalid(cmd, format!("{what} {v} is outside (0, 1]")));
+            if !(v >= MIN_PTP_FRACTION && v <= 1.0) {
+                return Err(invalid(
+                    cmd,
+                    format!(
+                        "{what} {} is outside [{MIN_PTP_FRACTION}, 1]",
+                        crate::math::fmt_real(v)
+                    ),
+                ));
             }
         }
         for (what, v) in [
@@ -373,10 +459,13 @@ impl Controller {
             ("rotation speed (rad/s)", s.rot_velocity),
             ("rotation acceleration (rad/s²)", s.rot_acceleration),
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && v >= MIN_CARTESIAN_RATE) {
                 return Err(invalid(
                     cmd,
-                    format!("{what} must be a positive number, got {v}"),
+                    format!(
+                        "{what} must be a number of at least {MIN_CARTESIAN_RATE}, got {}",
+                        crate::math::fmt_real(v)
+                    ),
                 ));
             }
         }
@@ -525,15 +614,31 @@ impl Controller {
         if !(seconds.is_finite() && seconds >= 0.0) {
             return Err(invalid(
                 "wait",
-                format!("wait time must be a non-negative number of seconds, got {seconds}"),
+                format!(
+                    "wait time must be a non-negative number of seconds, got {}",
+                    crate::math::fmt_real(seconds)
+                ),
             ));
+        }
+        if self.time + seconds > self.time_limit * (1.0 + 1e-12) {
+            return Err(ControllerError::TimeLimit {
+                command: "wait",
+                needed: seconds,
+                time: self.time,
+                limit: self.time_limit,
+            });
         }
         self.flush()?;
         let n = (seconds / self.cycle_time - 1e-9).ceil().max(0.0) as usize;
+        self.check_budget("wait", n)?;
         self.qd.iter_mut().for_each(|v| *v = 0.0);
         self.qdd.iter_mut().for_each(|v| *v = 0.0);
         let q = self.q.clone();
-        for _ in 0..n {
+        for k in 0..n {
+            // A long wait with observers (a recording) takes a while: Ctrl-C stops it.
+            if k % 4096 == 4095 && crate::interrupt::requested() {
+                return Err(ControllerError::Interrupted { command: "wait" });
+            }
             self.emit(&q);
         }
         let time = self.time;
@@ -663,6 +768,9 @@ impl Controller {
         let mut done = 0.0;
         let mut hit = None;
         for k in 0..cycles {
+            if k % 256 == 255 && crate::interrupt::requested() {
+                return Some((k, ControllerError::Interrupted { command }));
+            }
             let prev = if k == 0 {
                 &self.q[..]
             } else {
@@ -678,6 +786,9 @@ impl Controller {
                 &self.tool,
                 (self.min_clearance, self.collision_step),
             );
+            if let Err(crate::kinematics::KinematicsError::Interrupted) = found {
+                return Some((k, ControllerError::Interrupted { command }));
+            }
             if let Ok(Some((s, c))) = found {
                 let time = self.time + (k as Real + s) * self.cycle_time;
                 let event = Event::Contact {
@@ -762,6 +873,12 @@ impl Controller {
                 "a point needs a non-empty name".to_string(),
             ));
         }
+        if !self.point_index.contains_key(name) && self.points.len() >= MAX_POINTS {
+            return Err(invalid(
+                "teach",
+                format!("a controller keeps at most {MAX_POINTS} taught points (delete_point() some first)"),
+            ));
+        }
         self.flush()?;
         let q = self.q.clone();
         let pose = self.tcp_of(&q)?;
@@ -782,27 +899,44 @@ impl Controller {
             name: name.to_string(),
             time,
         });
-        let idx = match self.points.iter().position(|o| o.name == name) {
-            Some(i) => {
+        let idx = match self.point_index.get(name) {
+            Some(&i) => {
                 self.points[i] = p;
                 i
             }
             None => {
                 self.points.push(p);
-                self.points.len() - 1
+                let i = self.points.len() - 1;
+                self.point_index.insert(name.to_string(), i);
+                i
             }
         };
         Ok(&self.points[idx])
     }
 
-    pub fn point(&self, name: &str) -> Result<&TaughtPoint, ControllerError> {
-        self.points
+    fn no_such_point(&self, name: &str) -> ControllerError {
+        // The error lists the known names; a long list is cut (the count says how many).
+        const SHOWN: usize = 20;
+        let mut known: Vec<String> = self
+            .points
             .iter()
-            .find(|p| p.name == name)
-            .ok_or_else(|| ControllerError::NoSuchPoint {
-                name: name.to_string(),
-                known: self.points.iter().map(|p| p.name.clone()).collect(),
-            })
+            .take(SHOWN)
+            .map(|p| p.name.clone())
+            .collect();
+        if self.points.len() > SHOWN {
+            known.push(format!("… {} more", self.points.len() - SHOWN));
+        }
+        ControllerError::NoSuchPoint {
+            name: name.to_string(),
+            known,
+        }
+    }
+
+    pub fn point(&self, name: &str) -> Result<&TaughtPoint, ControllerError> {
+        match self.point_index.get(name) {
+            Some(&i) => Ok(&self.points[i]),
+            None => Err(self.no_such_point(name)),
+        }
     }
 
     pub fn points(&self) -> &[TaughtPoint] {
@@ -810,15 +944,23 @@ impl Controller {
     }
 
     pub fn remove_point(&mut self, name: &str) -> Result<TaughtPoint, ControllerError> {
-        let i = self
+        let Some(i) = self.point_index.remove(name) else {
+            return Err(self.no_such_point(name));
+        };
+        let p = self.points.remove(i);
+        for (k, q) in self.points[i..].iter().enumerate() {
+            self.point_index.insert(q.name.clone(), i + k);
+        }
+        Ok(p)
+    }
+
+    fn reindex_points(&mut self) {
+        self.point_index = self
             .points
             .iter()
-            .position(|p| p.name == name)
-            .ok_or_else(|| ControllerError::NoSuchPoint {
-                name: name.to_string(),
-                known: self.points.iter().map(|p| p.name.clone()).collect(),
-            })?;
-        Ok(self.points.remove(i))
+            .enumerate()
+            .map(|(i, p)| (p.name.clone(), i))
+            .collect();
     }
 
     /// The points as the text of a points file.
@@ -837,6 +979,7 @@ impl Controller {
         let pts = points_from_toml(text, origin, &self.model, &fk)?;
         let n = pts.len();
         self.points = pts;
+        self.reindex_points();
         Ok(n)
     }
 

@@ -363,7 +363,7 @@ impl Controller {
             .collect();
         let profile = synchronized(&d, &v, &a, self.kind(opts))
             .map_err(|source| ControllerError::Motion { command, source })?;
-        let (cycles, stretch) = self.cycles_for(profile.duration());
+        let (cycles, stretch) = self.cycles_for(command, profile.duration())?;
         let mut samples = Vec::with_capacity(cycles * n);
         for c in 1..cycles {
             let (s, _, _) = profile.sample(c as Real * self.cycle_time * stretch);
@@ -388,13 +388,28 @@ impl Controller {
         })
     }
 
-    /// Cycles for a profile of duration `t`, and the time stretch that ends it on a cycle.
-    fn cycles_for(&self, t: Real) -> (usize, Real) {
+    /// Cycles for a profile of duration `t`, and the time stretch that ends it on a cycle;
+    /// an error beyond [`super::MAX_MOVE_CYCLES`] (checked before anything is allocated).
+    fn cycles_for(&self, command: &'static str, t: Real) -> Result<(usize, Real), ControllerError> {
         if t <= 0.0 {
-            return (0, 1.0);
+            return Ok((0, 1.0));
         }
-        let cycles = (t / self.cycle_time - 1e-9).ceil().max(1.0) as usize;
-        (cycles, t / (cycles as Real * self.cycle_time))
+        let exact = (t / self.cycle_time - 1e-9).ceil().max(1.0);
+        if !(exact <= super::MAX_MOVE_CYCLES as Real) {
+            return Err(super::invalid(
+                command,
+                format!(
+                    "the move would take {} s ({} cycles of {} ms); one move may take at most {} cycles ({} s at this cycle): raise the speed",
+                    crate::math::fmt_fixed(t, 3),
+                    crate::math::fmt_real(exact),
+                    self.cycle_time * 1e3,
+                    super::MAX_MOVE_CYCLES,
+                    crate::math::fmt_real(super::MAX_MOVE_CYCLES as Real * self.cycle_time)
+                ),
+            ));
+        }
+        let cycles = exact as usize;
+        Ok((cycles, t / (cycles as Real * self.cycle_time)))
     }
 
     fn plan_cartesian(
@@ -444,7 +459,7 @@ impl Controller {
             Some(Profile::time_optimal(self.kind(opts), 1.0, vs, a_s).map_err(motion)?)
         };
         let duration = profile.map(|p| p.duration()).unwrap_or(0.0);
-        let (cycles, stretch) = self.cycles_for(duration);
+        let (cycles, stretch) = self.cycles_for(command, duration)?;
         let mut samples = Vec::with_capacity(cycles * n);
         let mut prev = start.to_vec();
         let mut prev2 = start.to_vec();
@@ -452,6 +467,10 @@ impl Controller {
         let mut failure = None;
         let dt = self.cycle_time;
         for c in 1..=cycles {
+            if c % 1024 == 0 && crate::interrupt::requested() {
+                failure = Some(ControllerError::Interrupted { command });
+                break;
+            }
             let t = c as Real * dt;
             let s = profile.map(|p| p.sample(t * stretch).0).unwrap_or(1.0);
             let at = PathPoint {
@@ -700,6 +719,12 @@ impl Controller {
     fn execute(&mut self, mut planned: Planned) -> Result<MoveReport, ControllerError> {
         let n = self.n();
         let dt = self.cycle_time;
+        // Nothing moves when the move (with a pending tail) would pass the time limit or the
+        // in-memory recording's size, or a stop was requested while it was planned.
+        self.check_budget(
+            planned.command,
+            planned.samples.len() / n + self.pending.as_ref().map_or(0, |p| p.tail.len() / n),
+        )?;
         let time = self.time;
         let origin = self.origin.clone();
         self.notify(&Event::MoveStarted {

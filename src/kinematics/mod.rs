@@ -23,4 +23,7 @@ pub enum KinematicsError {
     },
     #[error("joint value {index} is not a finite number ({value})")]
     NotFinite { index: usize, value: f64 },
+    /// A stop was requested ([`crate::interrupt`]) during a long computation.
+    #[error("interrupted")]
+    Interrupted,
 }

@@ -180,6 +180,30 @@ pub fn deg(a: Real) -> Real {
     a.to_radians()
 }
 
+/// Beyond this magnitude numbers in messages are written in scientific notation: Rust's
+/// fixed notation would print every digit (`1e103` as a 104-digit number).
+pub const FIXED_NOTATION_MAX: Real = 1e9;
+
+/// `x` with `decimals` decimals (`{:.decimals$}`), or for |x| ≥ [`FIXED_NOTATION_MAX`] in
+/// scientific notation with as many significant decimals (`1.2e103`).
+pub fn fmt_fixed(x: Real, decimals: usize) -> String {
+    if x.is_finite() && x.abs() >= FIXED_NOTATION_MAX {
+        format!("{x:.decimals$e}")
+    } else {
+        format!("{x:.decimals$}")
+    }
+}
+
+/// The shortest text that reads back as `x` (`0.25`, `-3`), in scientific notation for
+/// |x| ≥ [`FIXED_NOTATION_MAX`] or 0 < |x| < 1e-4 (`1e300`, `1e-300`).
+pub fn fmt_real(x: Real) -> String {
+    if x.is_finite() && x != 0.0 && (x.abs() >= FIXED_NOTATION_MAX || x.abs() < 1e-4) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,6 +214,22 @@ mod tests {
         assert!((wrap_angle(-PI) - PI).abs() < 1e-15);
         assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
         assert!((wrap_angle(0.25) - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn huge_and_tiny_numbers_print_in_scientific_notation() {
+        assert_eq!(fmt_fixed(112.44, 1), "112.4");
+        assert_eq!(fmt_fixed(1e103, 1), "1.0e103");
+        assert_eq!(fmt_fixed(-2.5e12, 3), "-2.500e12");
+        assert_eq!(fmt_real(0.25), "0.25");
+        assert_eq!(fmt_real(1e300), "1e300");
+        assert_eq!(fmt_real(1e-300), "1e-300");
+        assert_eq!(fmt_real(9223372036854775807.0), "9.223372036854776e18");
+        assert_eq!(fmt_real(Real::NAN), "NaN");
+        // Both read back exactly.
+        for x in [1e300, 1e-300, 123456789012.0, 0.1] {
+            assert_eq!(fmt_real(x).parse::<Real>().unwrap(), x);
+        }
     }
 
     #[test]

@@ -163,7 +163,16 @@ fn message(err: &EvalAltResult, engine: &Engine, limits: &Limits) -> String {
             };
             format!("script stopped: {limit}")
         }
-        EvalAltResult::ErrorTerminated(_, _) => "script stopped: interrupted".to_string(),
+        EvalAltResult::ErrorTerminated(token, _) => {
+            if token.clone().into_string().ok().as_deref() == Some(super::STOP_OUTPUT) {
+                format!(
+                    "script stopped: more than {} of output from print and debug",
+                    crate::files::fmt_bytes(super::MAX_OUTPUT_BYTES as u64)
+                )
+            } else {
+                "script stopped: interrupted".to_string()
+            }
+        }
         EvalAltResult::ErrorFunctionNotFound(sig, _) => {
             let mut msg = format!("function not found: {sig}");
             let available = signatures_named(engine, fn_name(sig));

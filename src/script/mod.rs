@@ -18,6 +18,7 @@
 mod bindings;
 mod error;
 pub mod journal;
+mod limits;
 mod sandbox;
 pub mod session;
 
@@ -31,11 +32,11 @@ use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Set (by the command line's Ctrl-C handler) to stop the running script: the engine ends it
-/// with "script stopped: interrupted" at its next operation, and the run unwinds normally,
-/// finishing a recording in progress.
+/// with "script stopped: interrupted" at its next operation, long native calls (a move, a
+/// wait) stop at their next cycle, and the run unwinds normally, finishing a recording in
+/// progress. The flag is [`crate::interrupt::flag`].
 pub fn interrupt_flag() -> &'static AtomicBool {
-    static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-    &INTERRUPTED
+    crate::interrupt::flag()
 }
 
 /// Maximum depth of nested function calls.
@@ -52,16 +53,25 @@ pub const MAX_MAP_SIZE: usize = 10_000;
 pub const MAX_MODULES: usize = 64;
 /// Default operation limit of [`ScriptOptions`].
 pub const DEFAULT_MAX_OPERATIONS: u64 = 50_000_000;
+/// Default simulated-time limit of a program (s): one hour of robot time.
+pub const DEFAULT_MAX_SIM_TIME: f64 = 3600.0;
+/// Most bytes `print` and `debug` may produce in one run (one REPL input): 16 MiB.
+pub const MAX_OUTPUT_BYTES: usize = 16 << 20;
+/// Deepest nesting of arrays and maps that printing, `to_string`, `==` and `!=` accept.
+pub const MAX_VALUE_NESTING: usize = 64;
 
 /// How a script runs: where robots come from and how long it may run.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ScriptOptions {
     /// Robot file given with --robot; scripts get it with `robot()`.
     pub robot: Option<PathBuf>,
     /// Directory searched by `load_robot("ur5")` for `ur5.toml` (default: "robots").
     pub robots_dir: PathBuf,
-    /// Operation limit (default 50_000_000); call depth etc. use fixed defaults.
+    /// Operation limit (default 50_000_000, at least 1); call depth etc. use fixed defaults.
     pub max_operations: u64,
+    /// Simulated-time limit of the program (s, default [`DEFAULT_MAX_SIM_TIME`]): a move or
+    /// wait that would run the controller's clock past it is an error.
+    pub max_sim_time: f64,
     /// Scene file given with --scene: the cell every controller of the program starts in.
     pub scene: Option<PathBuf>,
     /// Record the run to this MCAP file (`robosim run --log`), from the first cycle on.
@@ -76,10 +86,31 @@ impl Default for ScriptOptions {
             robot: None,
             robots_dir: PathBuf::from("robots"),
             max_operations: DEFAULT_MAX_OPERATIONS,
+            max_sim_time: DEFAULT_MAX_SIM_TIME,
             scene: None,
             log: None,
             log_rate: RecordRate::default(),
         }
+    }
+}
+
+impl ScriptOptions {
+    /// Checks the limits: an operation limit of 0 (which Rhai would take as "unlimited") and a
+    /// simulated-time limit that is not a positive number of seconds are errors.
+    pub fn check(&self) -> Result<(), String> {
+        if self.max_operations == 0 {
+            return Err(
+                "max_operations must be at least 1 (there is no unlimited mode; give a large number instead)"
+                    .into(),
+            );
+        }
+        if !(self.max_sim_time.is_finite() && self.max_sim_time > 0.0) {
+            return Err(format!(
+                "max_sim_time must be a positive number of seconds, got {}",
+                self.max_sim_time
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -106,7 +137,7 @@ pub fn run_file(
     print: PrintSink,
 ) -> Result<RunReport, ScriptError> {
     let origin = path.display().to_string();
-    let source = std::fs::read_to_string(path).map_err(|e| ScriptError {
+    let source = crate::files::read_text(path).map_err(|e| ScriptError {
         origin: origin.clone(),
         line: None,
         column: None,
@@ -116,7 +147,7 @@ pub fn run_file(
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    run(&source, &origin, Some(dir), opts, print)
+    run(&source, &origin, Some((dir, path)), opts, print)
 }
 
 /// Runs script text; `origin` names it in error messages. Imports are not allowed.
@@ -132,7 +163,7 @@ pub fn run_source(
 fn run(
     source: &str,
     origin: &str,
-    import_dir: Option<PathBuf>,
+    file: Option<(PathBuf, &Path)>,
     opts: &ScriptOptions,
     print: PrintSink,
 ) -> Result<RunReport, ScriptError> {
@@ -142,6 +173,21 @@ fn run(
         column: None,
         message,
     };
+    opts.check().map_err(plain)?;
+    let (import_dir, script) = match file {
+        Some((dir, script)) => (Some(dir), Some(script)),
+        None => (None, None),
+    };
+    if let Some(log) = &opts.log {
+        // The recording must not replace what the run reads (`run p.rhai --log p.rhai`).
+        let inputs: Vec<&Path> = script
+            .into_iter()
+            .chain(opts.robot.as_deref())
+            .chain(opts.scene.as_deref())
+            .collect();
+        crate::files::check_not_input(log, &inputs)
+            .map_err(|m| plain(format!("cannot create recording: {m}")))?;
+    }
     let recorder = match &opts.log {
         Some(path) => Some(
             Recorder::create(
@@ -155,7 +201,7 @@ fn run(
         ),
         None => None,
     };
-    let (engine, cell, _journal) = build_engine(import_dir, opts, print);
+    let (engine, cell, _journal) = build_engine(import_dir, script, opts, print);
     {
         let mut g = cell.borrow_mut();
         g.origin = origin.to_string();
@@ -202,27 +248,69 @@ pub fn teach_help() -> &'static [(&'static str, &'static str)] {
     bindings::teach::HELP
 }
 
+/// Why the engine stopped a script from `on_progress` (the token of Rhai's
+/// `ErrorTerminated`, turned into the message by [`error`]).
+pub(crate) const STOP_INTERRUPTED: &str = "interrupted";
+pub(crate) const STOP_OUTPUT: &str = "output";
+
+pub(crate) use limits::OutputBudget;
+
 /// A fresh engine with the sandbox, the limits and all bindings.
 fn build_engine(
     import_dir: Option<PathBuf>,
+    script: Option<&Path>,
     opts: &ScriptOptions,
     print: PrintSink,
 ) -> (Engine, bindings::SharedCell, journal::SharedJournal) {
+    let (engine, cell, journal, _) = build_engine_with_budget(import_dir, script, opts, print);
+    (engine, cell, journal)
+}
+
+/// [`build_engine`], also returning the output budget (a REPL resets it per input).
+pub(crate) fn build_engine_with_budget(
+    import_dir: Option<PathBuf>,
+    script: Option<&Path>,
+    opts: &ScriptOptions,
+    print: PrintSink,
+) -> (
+    Engine,
+    bindings::SharedCell,
+    journal::SharedJournal,
+    Rc<OutputBudget>,
+) {
     let mut engine = Engine::new();
-    engine.set_module_resolver(sandbox::ImportResolver::new(import_dir.clone()));
+    engine.set_module_resolver(sandbox::ImportResolver::new(import_dir.clone(), script));
     engine.disable_symbol("eval");
     engine
-        .set_max_operations(opts.max_operations)
+        .set_max_operations(opts.max_operations.max(1))
         .set_max_call_levels(MAX_CALL_LEVELS)
         .set_max_expr_depths(MAX_EXPR_DEPTHS.0, MAX_EXPR_DEPTHS.1)
         .set_max_string_size(MAX_STRING_SIZE)
         .set_max_array_size(MAX_ARRAY_SIZE)
         .set_max_map_size(MAX_MAP_SIZE)
         .set_max_modules(MAX_MODULES);
-    engine.on_progress(|_| {
-        interrupt_flag()
-            .load(Ordering::Relaxed)
-            .then_some(Dynamic::UNIT)
+    let budget = Rc::new(OutputBudget::default());
+    let b = budget.clone();
+    engine.on_progress(move |_| {
+        if interrupt_flag().load(Ordering::Relaxed) {
+            Some(Dynamic::from(STOP_INTERRUPTED))
+        } else if b.exceeded() {
+            Some(Dynamic::from(STOP_OUTPUT))
+        } else {
+            None
+        }
+    });
+    // Rhai checks the map size limit when a map is built or returned, but not when
+    // `m[key] = value` adds an entry: the next access to the variable does. (`on_var` is
+    // marked volatile, not deprecated, in Rhai 1.27.)
+    // See `limits.rs`: also the nesting depth of arrays and maps.
+    let watch = limits::ValueWatch::default();
+    #[allow(deprecated)]
+    engine.on_var(move |name, _, ctx| {
+        if let Some(v) = ctx.scope().get(name) {
+            watch.check(name, v)?;
+        }
+        Ok(None)
     });
     let files = sandbox::RobotFiles {
         robot: opts.robot.clone(),
@@ -230,12 +318,18 @@ fn build_engine(
         scene: opts.scene.clone(),
     };
     let cell = bindings::register_all(&mut engine, Rc::new(files), import_dir);
+    cell.borrow_mut().max_sim_time = opts.max_sim_time;
     let journal = journal::Journal::new();
     bindings::register_teach(&mut engine, &cell, journal.clone());
-    // Printed lines also go to the recording in progress, if any.
+    // Printed lines also go to the recording in progress, if any. Past the output limit
+    // nothing more is passed on and the script stops at its next operation.
     let slot = cell.borrow().log.clone();
     let sink = print.clone();
+    let b = budget.clone();
     engine.on_print(move |s| {
+        if !b.spend(s.len() + 1) {
+            return;
+        }
         sink(s);
         if let Ok(mut g) = slot.try_borrow_mut() {
             if let Some(c) = g.as_mut() {
@@ -245,11 +339,15 @@ fn build_engine(
     });
     let slot = cell.borrow().log.clone();
     let sink = print;
+    let b = budget.clone();
     engine.on_debug(move |s, _source, pos| {
         let text = match pos.line() {
             Some(line) => format!("[debug line {line}] {s}"),
             None => format!("[debug] {s}"),
         };
+        if !b.spend(text.len() + 1) {
+            return;
+        }
         sink(&text);
         if let Ok(mut g) = slot.try_borrow_mut() {
             if let Some(c) = g.as_mut() {
@@ -258,5 +356,5 @@ fn build_engine(
             }
         }
     });
-    (engine, cell, journal)
+    (engine, cell, journal, budget)
 }

@@ -1,27 +1,50 @@
 //! What a script may read: modules next to the script being run, and robot files by bare
 //! name from the robots directory (or the file given with `--robot`). Nothing else.
 //!
-//! Import paths are checked before any file is touched (no absolute paths, no `..`, no
-//! backslashes or drive letters), and the file found is canonicalised and must still lie
-//! inside the script's directory, so a symbolic link cannot lead out of it either.
+//! Import paths follow the one rule of [`crate::files`] (relative, plain components,
+//! canonicalised inside the script's directory, regular files only, size-capped), and the
+//! module is read and compiled here rather than by Rhai's file resolver, so that
+//!
+//! * a module that imports itself, directly or through others, is an error naming the
+//!   cycle (`import cycle: a.rhai → b.rhai → a.rhai`), not a stack overflow;
+//! * imports nest at most [`MAX_IMPORT_DEPTH`] deep (each level is a fresh Rhai evaluation
+//!   on the native stack);
+//! * each module file is compiled and evaluated once per run (later imports share it).
 
-use rhai::module_resolvers::FileModuleResolver;
-use rhai::{Engine, EvalAltResult, Module, ModuleResolver, Position, Shared};
-use std::path::{Component, Path, PathBuf};
+use crate::files::{self, Access};
+use rhai::{Engine, EvalAltResult, Module, ModuleResolver, Position, Scope, Shared};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// How deeply imports may nest (a module importing a module importing …).
+pub const MAX_IMPORT_DEPTH: usize = 16;
 
 /// Resolves `import "name" as m;` to `<script dir>/name.rhai`, and refuses everything else.
 pub struct ImportResolver {
     /// The script's directory, canonicalised; `None` when imports are not allowed.
     base: Option<PathBuf>,
-    inner: Option<FileModuleResolver>,
+    /// The files being imported right now, outermost first (the running script at the bottom).
+    stack: RefCell<Vec<PathBuf>>,
+    /// Modules already evaluated in this run, by canonical path.
+    cache: RefCell<HashMap<PathBuf, Shared<Module>>>,
 }
 
 impl ImportResolver {
-    /// A resolver for scripts in `dir`; `None` allows no imports at all.
-    pub fn new(dir: Option<PathBuf>) -> ImportResolver {
+    /// A resolver for scripts in `dir`; `None` allows no imports at all. `script` is the
+    /// running script's file, the bottom of the import chain (a module importing it is a
+    /// cycle).
+    pub fn new(dir: Option<PathBuf>, script: Option<&Path>) -> ImportResolver {
         let base = dir.and_then(|d| d.canonicalize().ok());
-        let inner = base.as_ref().map(FileModuleResolver::new_with_path);
-        ImportResolver { base, inner }
+        let stack = script
+            .and_then(|s| s.canonicalize().ok())
+            .into_iter()
+            .collect();
+        ImportResolver {
+            base,
+            stack: RefCell::new(stack),
+            cache: RefCell::new(HashMap::new()),
+        }
     }
 }
 
@@ -33,63 +56,113 @@ fn refuse(path: &str, why: &str, pos: Position) -> Box<EvalAltResult> {
 }
 
 /// Checks an import path: relative, only normal components, no `..`.
-fn check_import_path(path: &str) -> Result<(), &'static str> {
-    if path.is_empty() {
-        return Err("the module name is empty");
-    }
-    if path.contains('\\') || path.contains(':') || path.contains('\0') {
-        return Err("module names may not contain `\\`, `:` or NUL");
-    }
-    let p = Path::new(path);
-    if p.is_absolute() || path.starts_with('/') {
-        return Err("absolute paths are not allowed; modules are looked up next to the script");
-    }
-    for c in p.components() {
-        match c {
-            Component::Normal(_) => {}
-            Component::CurDir => {}
-            _ => return Err("`..` is not allowed; modules must lie in the script's directory"),
+fn check_import_path(path: &str) -> Result<(), String> {
+    files::check_name(path).map_err(|e| {
+        if e.contains("absolute") {
+            "absolute paths are not allowed; modules are looked up next to the script".into()
+        } else if e.contains("..") {
+            "`..` is not allowed; modules must lie in the script's directory".into()
+        } else {
+            e.replace("file names", "module names")
+                .replace("the file name", "the module name")
         }
+    })
+}
+
+/// A short name of a module file for messages (its file name).
+fn short(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| p.display().to_string())
+}
+
+/// Pops the import stack when a module's evaluation ends, however it ends.
+struct Popped<'a>(&'a RefCell<Vec<PathBuf>>);
+
+impl Drop for Popped<'_> {
+    fn drop(&mut self) {
+        self.0.borrow_mut().pop();
     }
-    Ok(())
 }
 
 impl ModuleResolver for ImportResolver {
     fn resolve(
         &self,
         engine: &Engine,
-        source: Option<&str>,
+        _source: Option<&str>,
         path: &str,
         pos: Position,
     ) -> Result<Shared<Module>, Box<EvalAltResult>> {
-        let (Some(base), Some(inner)) = (&self.base, &self.inner) else {
+        let Some(base) = &self.base else {
             return Err(refuse(
                 path,
                 "imports are only available when running a script file",
                 pos,
             ));
         };
-        check_import_path(path).map_err(|why| refuse(path, why, pos))?;
-        // The same file the inner resolver will read (it forces the `.rhai` extension).
-        let mut file = base.join(path);
-        file.set_extension("rhai");
-        match file.canonicalize() {
-            Ok(real) if real.starts_with(base) => {}
-            Ok(_) => {
+        check_import_path(path).map_err(|why| refuse(path, &why, pos))?;
+        // Rhai's convention: the module's file is the name with the extension `.rhai`.
+        let name = Path::new(path).with_extension("rhai");
+        let real = match files::resolve(base, &name.to_string_lossy(), Access::Read) {
+            Ok(real) => real,
+            Err(why) if why.starts_with("no file") => {
+                return Err(Box::new(EvalAltResult::ErrorModuleNotFound(
+                    path.to_string(),
+                    pos,
+                )))
+            }
+            Err(why) if why.contains("outside") => {
                 return Err(refuse(
                     path,
                     "the file lies outside the script's directory",
                     pos,
                 ))
             }
-            Err(_) => {
-                return Err(Box::new(EvalAltResult::ErrorModuleNotFound(
-                    path.to_string(),
+            Err(why) => return Err(refuse(path, &why, pos)),
+        };
+        if let Some(m) = self.cache.borrow().get(&real) {
+            return Ok(m.clone());
+        }
+        {
+            let stack = self.stack.borrow();
+            if let Some(i) = stack.iter().position(|p| *p == real) {
+                let chain: Vec<String> = stack[i..]
+                    .iter()
+                    .chain(std::iter::once(&real))
+                    .map(|p| short(p))
+                    .collect();
+                return Err(refuse(
+                    path,
+                    &format!("import cycle: {}", chain.join(" → ")),
                     pos,
-                )))
+                ));
+            }
+            if stack.len() > MAX_IMPORT_DEPTH {
+                return Err(refuse(
+                    path,
+                    &format!("imports nest more than {MAX_IMPORT_DEPTH} levels deep"),
+                    pos,
+                ));
             }
         }
-        inner.resolve(engine, source, path, pos)
+        let text = files::read_text(&real).map_err(|e| refuse(path, &e.to_string(), pos))?;
+        let mut ast = engine.compile(&text).map_err(|e| {
+            Box::new(EvalAltResult::ErrorInModule(
+                path.to_string(),
+                e.into(),
+                pos,
+            ))
+        })?;
+        ast.set_source(path);
+        self.stack.borrow_mut().push(real.clone());
+        let module = {
+            let _pop = Popped(&self.stack);
+            Module::eval_ast_as_new(Scope::new(), &ast, engine)
+                .map_err(|e| Box::new(EvalAltResult::ErrorInModule(path.to_string(), e, pos)))?
+        };
+        let module: Shared<Module> = module.into();
+        self.cache.borrow_mut().insert(real, module.clone());
+        Ok(module)
     }
 }
 

@@ -60,6 +60,8 @@ pub struct Session {
     scope: Scope<'static>,
     functions: AST,
     limits: Limits,
+    /// What `print` and `debug` wrote in the current input (the output limit is per input).
+    budget: Rc<super::OutputBudget>,
     opts: ScriptOptions,
     /// Point names the journal knows of.
     known_points: Vec<String>,
@@ -79,7 +81,9 @@ impl Session {
             column: None,
             message,
         };
-        let (engine, cell, journal) = super::build_engine(Some(dir.to_path_buf()), opts, print);
+        opts.check().map_err(plain)?;
+        let (engine, cell, journal, budget) =
+            super::build_engine_with_budget(Some(dir.to_path_buf()), None, opts, print);
         {
             let mut g = cell.borrow_mut();
             g.origin = "robosim repl".into();
@@ -109,6 +113,7 @@ impl Session {
             limits: Limits {
                 max_operations: opts.max_operations,
             },
+            budget,
             opts: opts.clone(),
             known_points: Vec::new(),
             settings: None,
@@ -121,6 +126,7 @@ impl Session {
     /// Runs one input (one or more lines). Errors carry positions inside `src`.
     pub fn eval(&mut self, src: &str) -> Result<LineOutcome, ScriptError> {
         interrupt_flag().store(false, Ordering::Relaxed);
+        self.budget.used.set(0);
         let start = self.journal.borrow().entries.len();
         let (motions, teaches) = {
             let j = self.journal.borrow();

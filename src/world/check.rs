@@ -628,6 +628,10 @@ impl Checker {
         }
         let n = (d / step).ceil() as usize;
         for k in 1..=n {
+            // A robot with huge shapes or a huge joint step needs many checks: Ctrl-C stops them.
+            if k % 1024 == 0 && crate::interrupt::requested() {
+                return Err(KinematicsError::Interrupted);
+            }
             let s = k as Real / n as Real;
             for (o, (a, b)) in self.q.iter_mut().zip(qa.iter().zip(qb)) {
                 *o = a + (b - a) * s;

@@ -25,7 +25,7 @@ pub use config::{abb_quadrant, kuka_turn, turn_of, Config, Elbow, Shoulder, Wris
 pub use geometry::ZeroGeometry;
 pub use numeric::{ik_numeric, NumericIk, NumericIkData, NumericIkOptions};
 
-use crate::math::Real;
+use crate::math::{fmt_fixed, Real};
 
 /// One IK solution.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -117,23 +117,23 @@ impl Structure {
 /// Why an analytic IK has no solution.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IkError {
-    #[error("target is {:.1} mm beyond the reach of {robot} (max {:.2} m)", .distance * 1e3, .reach)]
+    #[error("target is {} mm beyond the reach of {robot} (max {:.2} m)", fmt_fixed(.distance * 1e3, 1), .reach)]
     BeyondReach {
         robot: String,
         distance: Real,
         reach: Real,
     },
-    #[error("target is {:.1} mm inside the inner boundary of the workspace of {robot} (min {:.2} m)", .distance * 1e3, .min)]
+    #[error("target is {} mm inside the inner boundary of the workspace of {robot} (min {:.2} m)", fmt_fixed(.distance * 1e3, 1), .min)]
     InsideInnerBoundary {
         robot: String,
         distance: Real,
         min: Real,
     },
-    #[error("target is {:.1} mm off the plane of {robot} (a planar arm cannot leave it)", .distance * 1e3)]
+    #[error("target is {} mm off the plane of {robot} (a planar arm cannot leave it)", fmt_fixed(.distance * 1e3, 1))]
     OffPlane { robot: String, distance: Real },
     #[error("target orientation is {:.2}° away from a rotation about the plane normal of {robot} (a planar arm cannot tilt)", .angle.to_degrees())]
     OrientationOffPlane { robot: String, angle: Real },
-    #[error("target is {:.1} mm too close to axis 1 of {robot}: the {what} keeps {:.1} mm from it", .distance * 1e3, .offset * 1e3)]
+    #[error("target is {} mm too close to axis 1 of {robot}: the {what} keeps {} mm from it", fmt_fixed(.distance * 1e3, 1), fmt_fixed(.offset * 1e3, 1))]
     InsideShoulderOffset {
         robot: String,
         distance: Real,

@@ -36,6 +36,8 @@ pub struct Cell {
     pub log_rate: RecordRate,
     /// The program's name, for the recording's metadata.
     pub origin: String,
+    /// The program's simulated-time limit (s), given to every controller it creates.
+    pub max_sim_time: Real,
 }
 
 pub type SharedCell = Rc<RefCell<Cell>>;
@@ -51,6 +53,7 @@ impl Cell {
             robot_file: String::new(),
             log_rate: RecordRate::default(),
             origin: String::new(),
+            max_sim_time: crate::script::DEFAULT_MAX_SIM_TIME,
         }))
     }
 
@@ -72,6 +75,7 @@ impl Cell {
         robot_file: &std::path::Path,
     ) -> Fallible<()> {
         let mut c = Controller::new(model);
+        lift(c.set_time_limit(self.max_sim_time))?;
         if let Some(scene) = &self.files.scene {
             let world = lift(crate::world::load_scene(scene))?;
             lift(c.set_world(Some(world)))?;
@@ -142,46 +146,33 @@ impl Cell {
         }
     }
 
-    /// A recording file next to the program, by bare name ending in `.mcap`.
-    fn log_file(&self, name: &str) -> Fallible<PathBuf> {
+    /// A file of the program's directory, resolved by the one rule of [`crate::files`]
+    /// (relative, inside the directory, no link out, regular files), with extension `ext`.
+    /// `what` names the file in errors (`points file`, `recording file`, `scene file`).
+    pub(super) fn program_path(
+        &self,
+        name: &str,
+        ext: &str,
+        what: &str,
+        access: crate::files::Access,
+    ) -> Fallible<PathBuf> {
         let Some(dir) = &self.program_dir else {
-            return Err(fail(
-                "start_log can only be used by a program run from a file",
-            ));
-        };
-        let ok = !name.is_empty()
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
-            && !name.starts_with('.')
-            && name.ends_with(".mcap");
-        if !ok {
             return Err(fail(format!(
-                "recording file {name:?} refused: give a bare file name ending in .mcap (letters, digits, '.', '_', '-'); it lives next to the program"
+                "{what}s can only be used by a program run from a file"
             )));
-        }
-        Ok(dir.join(name))
-    }
-
-    /// A file next to the program, by bare name.
-    pub(super) fn program_file(&self, name: &str) -> Fallible<PathBuf> {
-        let Some(dir) = &self.program_dir else {
-            return Err(fail(
-                "points files can only be used by a program run from a file",
-            ));
         };
-        let ok = !name.is_empty()
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
-            && !name.starts_with('.')
-            && name.ends_with(".toml");
-        if !ok {
-            return Err(fail(format!(
-                "points file {name:?} refused: give a bare file name ending in .toml (letters, digits, '.', '_', '-'); it lives next to the program"
-            )));
+        let refused = |why: String| {
+            fail(format!(
+                "{what} {name:?} refused: {why}; give a name ending in .{ext}, relative to the program's directory"
+            ))
+        };
+        let has_ext = std::path::Path::new(name)
+            .extension()
+            .is_some_and(|e| e == ext);
+        if !has_ext {
+            return Err(refused(format!("it does not end in .{ext}")));
         }
-        Ok(dir.join(name))
+        crate::files::resolve(dir, name, access).map_err(refused)
     }
 }
 
@@ -440,7 +431,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn("start_log", move |file: &str| -> Fallible<()> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.log_file(file)?;
+        let path = g.program_path(file, "mcap", "recording file", crate::files::Access::Write)?;
         if let Some(ctl) = g.controller.as_mut() {
             lift(ctl.flush())?;
         }
@@ -627,6 +618,33 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         move |ctx: NativeCallContext, s: Dynamic| -> Fallible<()> {
             let s = num(&s, "wait: seconds")?;
             with_controller_at!(c, ctx, |ctl| lift(ctl.wait(s)))
+        },
+    );
+    let c = cell.clone();
+    engine.register_fn("sim_time_limit", move || -> Fallible<Real> {
+        let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
+        Ok(g.controller
+            .as_ref()
+            .map(|ctl| ctl.time_limit())
+            .unwrap_or(g.max_sim_time))
+    });
+    let c = cell.clone();
+    reg!(
+        engine,
+        "set_sim_time_limit",
+        ["seconds: number", "()"],
+        move |s: Dynamic| -> Fallible<()> {
+            let s = num(&s, "set_sim_time_limit: seconds")?;
+            let max = c
+                .try_borrow()
+                .map_err(|_| fail("controller busy"))?
+                .max_sim_time;
+            if s > max {
+                return Err(fail(format!(
+                    "set_sim_time_limit({s} s): a program may lower its simulated-time limit, not raise it above {max} s (robosim run --max-sim-time)"
+                )));
+            }
+            with_controller!(c, |ctl| lift(ctl.set_time_limit(s)))
         },
     );
     let c = cell.clone();
@@ -827,16 +845,16 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn("save_points", move |file: &str| -> Fallible<()> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
+        let path = g.program_path(file, "toml", "points file", crate::files::Access::Write)?;
         let text = g.controller()?.points_text();
-        std::fs::write(&path, text)
+        crate::files::write_atomic(&path, text.as_bytes())
             .map_err(|e| fail(format!("{}: cannot write points file: {e}", path.display())))
     });
     let c = cell;
     engine.register_fn("load_points", move |file: &str| -> Fallible<rhai::INT> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
-        let text = std::fs::read_to_string(&path)
+        let path = g.program_path(file, "toml", "points file", crate::files::Access::Read)?;
+        let text = crate::files::read_text(&path)
             .map_err(|e| fail(format!("{}: cannot read points file: {e}", path.display())))?;
         let n = lift(
             g.controller()?

@@ -62,7 +62,31 @@ pub fn register_all(
     ik::register(engine);
     assert::register(engine);
     display::register(engine);
+    register_no_wall_clock(engine);
     cell
+}
+
+/// Rhai's `sleep` (which blocks on the wall clock) and `timestamp` (which reads it) are
+/// replaced by errors: robosim programs run on the controller's simulated clock, so that
+/// the same program gives the same trajectory and recording however fast the machine is.
+fn register_no_wall_clock(engine: &mut Engine) {
+    const SLEEP: &str = "sleep() is not available: robosim programs run on simulated time; use wait(seconds) to let the robot stand";
+    const TIMESTAMP: &str = "timestamp() is not available: robosim programs run on simulated time; use cycle_time() or where().time";
+    reg!(
+        engine,
+        "sleep",
+        ["seconds: number", "()"],
+        |_: rhai::INT| -> Fallible<()> { Err(fail(SLEEP)) }
+    );
+    reg!(
+        engine,
+        "sleep",
+        ["seconds: number", "()"],
+        |_: rhai::FLOAT| -> Fallible<()> { Err(fail(SLEEP)) }
+    );
+    reg!(engine, "timestamp", ["()"], || -> Fallible<()> {
+        Err(fail(TIMESTAMP))
+    });
 }
 
 /// Registers the teach-in commands (jogs, undo, status, help); `journal` keeps what

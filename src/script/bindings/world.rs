@@ -185,7 +185,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn("load_scene", move |file: &str| -> Fallible<rhai::INT> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
+        let path = g.program_path(file, "toml", "scene file", crate::files::Access::Read)?;
         let world = lift(crate::world::load_scene(&path))?;
         let n = world.len();
         lift(lift(g.controller()?.world_mut())?.extend(world))?;
