@@ -547,33 +547,13 @@ impl Controller {
 
     /// Configuration label of joints `q` (empty for robots without a closed-form solver).
     pub fn config_of(&mut self, q: &[Real]) -> Config {
-        let Some(ik) = &self.ik else {
-            return Config::default();
-        };
-        let Ok(_) = forward_kinematics(&self.model, &mut self.fk, q) else {
-            return Config::default();
-        };
-        let target = self.fk.world_from_tcp;
-        if ik
-            .solve(&self.model, &target, Expand::OnePerBranch, &mut self.ik_out)
-            .is_err()
-        {
-            return Config::default();
-        }
-        self.ik_out
-            .iter()
-            .min_by(|a, b| {
-                plan::wrapped_distance(&a.joints, q)
-                    .total_cmp(&plan::wrapped_distance(&b.joints, q))
-            })
-            .map(|s| Config {
-                turns: q
-                    .iter()
-                    .map(|v| crate::kinematics::ik::turn_of(*v))
-                    .collect(),
-                ..s.config.clone()
-            })
-            .unwrap_or_default()
+        config_of(
+            &self.model,
+            self.ik.as_ref(),
+            &mut self.fk,
+            &mut self.ik_out,
+            q,
+        )
     }
 
     /// The last finished move.
@@ -976,7 +956,12 @@ impl Controller {
             let flange_tcp = crate::kinematics::tcp_pose(&model, q).ok()?;
             Some(base.inverse() * flange_tcp * model.tool.inverse() * tool)
         };
-        let pts = points_from_toml(text, origin, &self.model, &fk)?;
+        let (mut data, mut out) = (FkData::new(&model), Vec::new());
+        let label = std::cell::RefCell::new(|q: &[Real]| {
+            config_of(&model, self.ik.as_ref(), &mut data, &mut out, q).label()
+        });
+        let label = |q: &[Real]| (label.borrow_mut())(q);
+        let pts = points_from_toml(text, origin, &self.model, &fk, &label)?;
         let n = pts.len();
         self.points = pts;
         self.reindex_points();
@@ -1045,6 +1030,39 @@ impl Controller {
         self.qd.iter_mut().for_each(|v| *v = 0.0);
         self.qdd.iter_mut().for_each(|v| *v = 0.0);
     }
+}
+
+/// Configuration label of joints `q` by the closed form `ik` (empty without one): the label
+/// of the solution nearest `q`, with `q`'s own turns.
+fn config_of(
+    model: &RobotModel,
+    ik: Option<&AnalyticIk>,
+    fk: &mut FkData,
+    out: &mut Vec<IkSolution>,
+    q: &[Real],
+) -> Config {
+    let Some(ik) = ik else {
+        return Config::default();
+    };
+    let Ok(_) = forward_kinematics(model, fk, q) else {
+        return Config::default();
+    };
+    let target = fk.world_from_tcp;
+    if ik.solve(model, &target, Expand::OnePerBranch, out).is_err() {
+        return Config::default();
+    }
+    out.iter()
+        .min_by(|a, b| {
+            plan::wrapped_distance(&a.joints, q).total_cmp(&plan::wrapped_distance(&b.joints, q))
+        })
+        .map(|s| Config {
+            turns: q
+                .iter()
+                .map(|v| crate::kinematics::ik::turn_of(*v))
+                .collect(),
+            ..s.config.clone()
+        })
+        .unwrap_or_default()
 }
 
 /// Length of a joint-space step (rad / m, Euclidean): the path fraction of a collision is

@@ -25,7 +25,7 @@
 //! ```
 
 use crate::math::{pose_from_parts, rotation_from_ypr, ypr_from_rotation, Pose, Real, Vec3};
-use crate::model::RobotModel;
+use crate::model::{Numbers, RobotModel};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use toml::Spanned;
@@ -90,8 +90,8 @@ struct FileUnits {
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileFrame {
-    xyz: [Real; 3],
-    ypr: [Real; 3],
+    xyz: Numbers<3>,
+    ypr: Numbers<3>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -99,10 +99,10 @@ struct FileFrame {
 struct FilePoint {
     name: Spanned<String>,
     joints: Spanned<Vec<Real>>,
-    xyz: Spanned<[Real; 3]>,
-    ypr: [Real; 3],
-    #[serde(default)]
-    config: String,
+    xyz: Spanned<Numbers<3>>,
+    ypr: Numbers<3>,
+    #[serde(default = "no_label")]
+    config: Spanned<String>,
     tool: FileFrame,
     base: FileFrame,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -114,6 +114,10 @@ struct FilePoint {
 }
 
 const MM: Real = 1e-3;
+
+fn no_label() -> Spanned<String> {
+    Spanned::new(0..0, String::new())
+}
 
 /// Rounds for a readable file: 1e-9 of the unit (degrees or millimetres) is far below any
 /// tolerance that matters (1e-9° = 1.7e-11 rad) and hides binary noise such as 29.999999999999996.
@@ -130,14 +134,14 @@ fn frame_to_file(p: &Pose) -> FileFrame {
     let t = p.translation.vector / MM;
     let [a, b, c] = ypr_from_rotation(&p.rotation).map(|x| tidy(x.to_degrees()));
     FileFrame {
-        xyz: [tidy(t.x), tidy(t.y), tidy(t.z)],
-        ypr: [a, b, c],
+        xyz: Numbers([tidy(t.x), tidy(t.y), tidy(t.z)]),
+        ypr: Numbers([a, b, c]),
     }
 }
 
 fn frame_from_file(f: &FileFrame) -> Pose {
-    let [a, b, c] = f.ypr.map(Real::to_radians);
-    pose_from_parts(rotation_from_ypr(a, b, c), Vec3::from(f.xyz) * MM)
+    let [a, b, c] = f.ypr.0.map(Real::to_radians);
+    pose_from_parts(rotation_from_ypr(a, b, c), Vec3::from(f.xyz.0) * MM)
 }
 
 /// Writes `points` for `model` as TOML text.
@@ -165,7 +169,7 @@ pub fn points_to_toml(model: &RobotModel, points: &[TaughtPoint]) -> String {
                     joints: Spanned::new(0..0, joints),
                     xyz: Spanned::new(0..0, pose.xyz),
                     ypr: pose.ypr,
-                    config: p.config.clone(),
+                    config: Spanned::new(0..0, p.config.clone()),
                     tool: frame_to_file(&p.tool),
                     base: frame_to_file(&p.base),
                     speed: p.speed,
@@ -197,13 +201,18 @@ pub fn points_to_toml(model: &RobotModel, points: &[TaughtPoint]) -> String {
 /// Computes `base_from_tcp` from joints, tool and base (`None` when it cannot).
 pub type PointFk<'a> = dyn Fn(&[Real], &Pose, &Pose) -> Option<Pose> + 'a;
 
+/// The configuration label of joints (empty for robots without a closed form).
+pub type PointLabel<'a> = dyn Fn(&[Real]) -> String + 'a;
+
 /// Reads a points file's text for `model`; `origin` names it in errors. `fk` computes the
-/// TCP in the base frame from joints, tool and base, to check the stored pose.
+/// TCP in the base frame from joints, tool and base, to check the stored pose; `label` the
+/// configuration label of the joints, to check the stored one.
 pub fn points_from_toml(
     text: &str,
     origin: &str,
     model: &RobotModel,
     fk: &PointFk<'_>,
+    label: &PointLabel<'_>,
 ) -> Result<Vec<TaughtPoint>, PointsError> {
     let err = |span: std::ops::Range<usize>, message: String| {
         let (line, column) = crate::model::line_column(text, span.start);
@@ -244,11 +253,25 @@ pub fn points_from_toml(
             format!("points files use units = {{ length = \"mm\", angle = \"deg\" }}, got length = {:?}, angle = {:?}", u.length, u.angle),
         ));
     }
+    if file.point.len() > super::MAX_POINTS {
+        return Err(err(
+            file.point[super::MAX_POINTS].span(),
+            format!(
+                "the file has {} points; a controller keeps at most {}",
+                file.point.len(),
+                super::MAX_POINTS
+            ),
+        ));
+    }
     let mut out: Vec<TaughtPoint> = Vec::new();
+    let mut names = std::collections::HashSet::new();
     for sp in &file.point {
         let p = sp.get_ref();
         let name = p.name.get_ref().clone();
-        if out.iter().any(|o| o.name == name) {
+        if name.trim().is_empty() {
+            return Err(err(p.name.span(), "a point needs a non-empty name".into()));
+        }
+        if !names.insert(name.clone()) {
             return Err(err(
                 p.name.span(),
                 format!("point {name:?} is defined twice"),
@@ -264,6 +287,12 @@ pub fn points_from_toml(
                     model.name,
                     model.dof()
                 ),
+            ));
+        }
+        if let Some(bad) = raw.iter().find(|v| !v.is_finite()) {
+            return Err(err(
+                p.joints.span(),
+                format!("point {name:?}: joint values must be finite numbers, got {bad}"),
             ));
         }
         let joints: Vec<Real> = raw
@@ -286,6 +315,30 @@ pub fn points_from_toml(
             xyz: *p.xyz.get_ref(),
             ypr: p.ypr,
         });
+        // The label must be one robosim writes (words front/back, up/down, noflip/flip), and
+        // the one of the joints: the joints are authoritative, a label that disagrees means a
+        // file edited by hand or taught on another robot.
+        let stored_label = p.config.get_ref();
+        if !stored_label.trim().is_empty() {
+            let wanted = crate::kinematics::ik::Config::parse(stored_label).map_err(|why| {
+                err(
+                    p.config.span(),
+                    format!("point {name:?}: config {stored_label:?}: {why}"),
+                )
+            })?;
+            let actual = label(&joints);
+            let matches = crate::kinematics::ik::Config::parse(&actual)
+                .map(|a| a.matches(&wanted) && wanted.matches(&a))
+                .unwrap_or(false);
+            if !actual.is_empty() && !matches {
+                return Err(err(
+                    p.config.span(),
+                    format!(
+                        "point {name:?}: config {stored_label:?} is not the configuration of its joints ({actual:?})"
+                    ),
+                ));
+            }
+        }
         // The joints are authoritative: the pose is recomputed from them, after checking that
         // the file's pose agrees (catches a file edited by hand or taught on another robot).
         let pose = match fk(&joints, &tool, &base) {
@@ -305,7 +358,7 @@ pub fn points_from_toml(
             name,
             joints,
             pose,
-            config: p.config.clone(),
+            config: p.config.get_ref().clone(),
             tool,
             base,
             speed: p.speed,

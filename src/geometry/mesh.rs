@@ -3,20 +3,27 @@
 //! understood). Coordinates are returned as read, scaled by `scale` (the file's length unit).
 //!
 //! Plain data, no geometry library: the robot file (explicit link and tool shapes) and the
-//! world layer's scene file both read meshes through here.
+//! world layer's scene file both read meshes through here, by [`load_mesh`]: the name is
+//! resolved inside the referring file's directory by the rule of [`crate::files`] (regular
+//! files only, at most [`crate::files::MAX_MESH_FILE_BYTES`]), and parsing stops at
+//! [`super::MAX_MESH_TRIANGLES`] triangles or [`super::MAX_MESH_VERTICES`] vertices. Errors
+//! name what is wrong and where in the mesh file, never the file's bytes.
 
+use super::{MAX_MESH_TRIANGLES, MAX_MESH_VERTICES};
 use crate::math::{Real, Vec3};
 use std::path::Path;
 
 /// A parsed mesh: vertices and triangles (indices into the vertices).
 pub type MeshData = (Vec<Vec3>, Vec<[u32; 3]>);
 
-/// Reads a mesh file: OBJ if the name ends in `.obj` (any case), else STL (binary or ASCII);
-/// coordinates times `scale`. The error says what is wrong, without the path (callers add
-/// it with their file:line:column).
-pub fn load_mesh(path: &Path, scale: Real) -> Result<MeshData, String> {
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("cannot read mesh {}: {e}", path.display()))?;
+/// Reads mesh `name` (relative to `dir`, the directory of the scene or robot file naming
+/// it): OBJ if the name ends in `.obj` (any case), else STL (binary or ASCII); coordinates
+/// times `scale`. The error says what is wrong (callers add their file:line:column).
+pub fn load_mesh(dir: &Path, name: &str, scale: Real) -> Result<MeshData, String> {
+    let path = crate::files::resolve(dir, name, crate::files::Access::Read)
+        .map_err(|e| format!("mesh {name:?} refused: {e}"))?;
+    let bytes = crate::files::read_regular(&path, crate::files::MAX_MESH_FILE_BYTES)
+        .map_err(|e| format!("cannot read mesh {name:?}: {e}"))?;
     let is_obj = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
@@ -25,11 +32,17 @@ pub fn load_mesh(path: &Path, scale: Real) -> Result<MeshData, String> {
     } else {
         parse_stl(&bytes, scale)
     };
-    let (vertices, triangles) = parsed.map_err(|m| format!("mesh {}: {m}", path.display()))?;
+    let (vertices, triangles) = parsed.map_err(|m| format!("mesh {name:?}: {m}"))?;
     if triangles.is_empty() {
-        return Err(format!("mesh {}: no triangles", path.display()));
+        return Err(format!("mesh {name:?}: no triangles"));
     }
     Ok((vertices, triangles))
+}
+
+fn too_many(what: &str) -> String {
+    format!(
+        "more {what} than the limit ({MAX_MESH_TRIANGLES} triangles, {MAX_MESH_VERTICES} vertices)"
+    )
 }
 
 /// Reads an STL file's bytes (binary or ASCII, recognised by content).
@@ -53,6 +66,11 @@ fn parse_stl_binary(bytes: &[u8], scale: Real) -> Result<MeshData, String> {
         ));
     }
     let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+    if count > MAX_MESH_TRIANGLES {
+        return Err(format!(
+            "binary STL says {count} triangles, more than the limit of {MAX_MESH_TRIANGLES}"
+        ));
+    }
     let need = 84 + count * 50;
     if bytes.len() < need {
         return Err(format!(
@@ -95,6 +113,9 @@ fn parse_stl_ascii(text: &str, scale: Real) -> Result<MeshData, String> {
                         xyz.len()
                     ));
                 }
+                if vertices.len() >= MAX_MESH_VERTICES {
+                    return Err(format!("line {}: {}", n + 1, too_many("vertices")));
+                }
                 vertices.push(Vec3::new(xyz[0], xyz[1], xyz[2]) * scale);
                 pending += 1;
             }
@@ -104,6 +125,9 @@ fn parse_stl_ascii(text: &str, scale: Real) -> Result<MeshData, String> {
                         "line {}: a facet needs 3 vertices, got {pending}",
                         n + 1
                     ));
+                }
+                if triangles.len() >= MAX_MESH_TRIANGLES {
+                    return Err(format!("line {}: {}", n + 1, too_many("triangles")));
                 }
                 let i = vertices.len() as u32 - 3;
                 triangles.push([i, i + 1, i + 2]);
@@ -131,6 +155,9 @@ pub fn parse_obj(text: &str, scale: Real) -> Result<MeshData, String> {
                 if xyz.len() != 3 {
                     return Err(format!("line {}: a vertex needs 3 coordinates", n + 1));
                 }
+                if vertices.len() >= MAX_MESH_VERTICES {
+                    return Err(format!("line {}: {}", n + 1, too_many("vertices")));
+                }
                 vertices.push(Vec3::new(xyz[0], xyz[1], xyz[2]) * scale);
             }
             Some("f") => {
@@ -156,6 +183,9 @@ pub fn parse_obj(text: &str, scale: Real) -> Result<MeshData, String> {
                 }
                 if idx.len() < 3 {
                     return Err(format!("line {}: a face needs at least 3 vertices", n + 1));
+                }
+                if triangles.len() + idx.len() - 2 > MAX_MESH_TRIANGLES {
+                    return Err(format!("line {}: {}", n + 1, too_many("triangles")));
                 }
                 for k in 1..idx.len() - 1 {
                     triangles.push([idx[0], idx[k], idx[k + 1]]);

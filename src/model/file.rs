@@ -46,13 +46,49 @@
 
 use super::dh::{self, DhConvention, DhRow};
 use super::{row_transform, CollisionSpec, Joint, Motion, Range, RobotModel};
-use crate::geometry::{PlacedShape, Shape};
-use crate::math::{Pose, Real, Vec3};
-use serde::Deserialize;
+use crate::geometry::{check_coordinate, PlacedShape, Shape, MAX_COORDINATE};
+use crate::math::{fmt_real, Pose, Real, Vec3};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
 use std::ops::Range as ByteRange;
 use std::path::Path;
 use toml::Spanned;
+
+/// Exactly `N` finite numbers in a file (`tr = [x, y, z]`, `limits = [min, max]`): a 4th
+/// element in `tr` or a `nan` is an error the TOML reader reports at the array, with its
+/// line and column. Robot, scene and points files use it for every fixed-length list.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Numbers<const N: usize>(pub [Real; N]);
+
+impl<'de, const N: usize> Deserialize<'de> for Numbers<N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let v: Vec<Real> = Vec::deserialize(d)?;
+        if v.len() != N {
+            return Err(D::Error::custom(format!(
+                "expected {N} numbers, got {}",
+                v.len()
+            )));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(D::Error::custom(format!(
+                "expected finite numbers, got {x}"
+            )));
+        }
+        let mut out = [0.0; N];
+        out.copy_from_slice(&v);
+        Ok(Numbers(out))
+    }
+}
+
+impl<const N: usize> Serialize for Numbers<N> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+/// Most joints a robot may have (a robot file with more is an error).
+pub const MAX_JOINTS: usize = 64;
 
 /// An error in a robot file, or reading it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -70,11 +106,11 @@ pub enum ModelError {
 
 /// Reads and validates a robot file.
 pub fn load_robot(path: &Path) -> Result<RobotModel, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+    let text = crate::files::read_text(path).map_err(|e| ModelError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
-    let mut model = parse_robot_in(&text, &path.display().to_string(), path.parent())?;
+    let mut model = parse_robot_in(&text, &path.display().to_string(), Some(parent_dir(path)))?;
     model.path = Some(path.to_path_buf());
     Ok(model)
 }
@@ -129,8 +165,8 @@ struct RawCollision {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTool {
-    tr: Option<Spanned<[Real; 3]>>,
-    r: Option<Spanned<[Real; 3]>>,
+    tr: Option<Spanned<Numbers<3>>>,
+    r: Option<Spanned<Numbers<3>>>,
     #[serde(default)]
     shape: Vec<Spanned<RawShape>>,
 }
@@ -142,14 +178,14 @@ struct RawShape {
     link: Option<Spanned<String>>,
     frame: Option<Spanned<String>>,
     shape: Spanned<String>,
-    size: Option<Spanned<[Real; 3]>>,
+    size: Option<Spanned<Numbers<3>>>,
     radius: Option<Spanned<Real>>,
     height: Option<Spanned<Real>>,
     file: Option<Spanned<String>>,
     unit: Option<Spanned<String>>,
     scale: Option<Spanned<Real>>,
-    tr: Option<Spanned<[Real; 3]>>,
-    r: Option<Spanned<[Real; 3]>>,
+    tr: Option<Spanned<Numbers<3>>>,
+    r: Option<Spanned<Numbers<3>>>,
 }
 
 #[derive(Deserialize)]
@@ -175,8 +211,8 @@ struct RawUnits {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawRow {
-    tr: Option<Spanned<[Real; 3]>>,
-    r: Option<Spanned<[Real; 3]>>,
+    tr: Option<Spanned<Numbers<3>>>,
+    r: Option<Spanned<Numbers<3>>>,
 }
 
 #[derive(Deserialize)]
@@ -185,8 +221,8 @@ struct RawJoint {
     name: Spanned<String>,
     // joint_table form
     motion: Option<Spanned<String>>,
-    tr: Option<Spanned<[Real; 3]>>,
-    r: Option<Spanned<[Real; 3]>>,
+    tr: Option<Spanned<Numbers<3>>>,
+    r: Option<Spanned<Numbers<3>>>,
     // DH forms
     #[serde(rename = "type")]
     kind: Option<Spanned<String>>,
@@ -195,7 +231,7 @@ struct RawJoint {
     alpha: Option<Spanned<Real>>,
     theta: Option<Spanned<Real>>,
     // common
-    limits: Spanned<[Real; 2]>,
+    limits: Spanned<Numbers<2>>,
     max_velocity: Spanned<Real>,
     max_acceleration: Spanned<Real>,
 }
@@ -250,6 +286,14 @@ impl Ctx<'_> {
         }
     }
 
+    /// Lengths (metres, after the unit) must lie within ±[`MAX_COORDINATE`] m.
+    fn lengths<T>(&self, v: &Spanned<T>, metres: &[Real], what: &str) -> Result<(), ModelError> {
+        for x in metres {
+            check_coordinate(*x, what).map_err(|m| self.err(v.span(), m))?;
+        }
+        Ok(())
+    }
+
     fn build(&self, raw: RawFile) -> Result<RobotModel, ModelError> {
         let robot_span = raw.robot.span();
         let robot = raw.robot.into_inner();
@@ -294,6 +338,15 @@ impl Ctx<'_> {
                 "the robot has no joints: expected at least one [[joint]] row",
             ));
         }
+        if raw.joint.len() > MAX_JOINTS {
+            return Err(self.err(
+                raw.joint[MAX_JOINTS].span(),
+                format!(
+                    "the robot has {} joints; a robot may have at most {MAX_JOINTS}",
+                    raw.joint.len()
+                ),
+            ));
+        }
 
         let mut base = match &raw.base {
             Some(row) => self.row(row, &units, "base")?,
@@ -327,8 +380,18 @@ impl Ctx<'_> {
             } else {
                 "length"
             };
-            self.finite(&j.limits, j.limits.get_ref(), "a limit")?;
-            let [lo, hi] = *j.limits.get_ref();
+            let [lo, hi] = j.limits.get_ref().0;
+            if (lo * scale).abs() > MAX_COORDINATE || (hi * scale).abs() > MAX_COORDINATE {
+                return Err(self.err(
+                    j.limits.span(),
+                    format!(
+                        "joint {jname:?}: limits [{}, {}] reach beyond ±{} (metres or radians)",
+                        fmt_real(lo),
+                        fmt_real(hi),
+                        fmt_real(MAX_COORDINATE)
+                    ),
+                ));
+            }
             if lo > hi {
                 return Err(self.err(
                     j.limits.span(),
@@ -485,10 +548,18 @@ impl Ctx<'_> {
                     ),
                 ));
             }
-            if let Some(bad) = r.get_ref().iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+            if let Some(bad) = r
+                .get_ref()
+                .iter()
+                .find(|v| !(v.is_finite() && **v >= 0.0 && **v * units.length <= MAX_COORDINATE))
+            {
                 return Err(self.err(
                     r.span(),
-                    format!("link_radius must be non-negative numbers, got {bad}"),
+                    format!(
+                        "link_radius must be non-negative numbers up to {} m, got {}",
+                        fmt_real(MAX_COORDINATE),
+                        fmt_real(*bad)
+                    ),
                 ));
             }
             spec.link_radius = r.get_ref().iter().map(|v| v * units.length).collect();
@@ -620,6 +691,7 @@ impl Ctx<'_> {
                 };
                 if let Some(bad) = size
                     .get_ref()
+                    .0
                     .iter()
                     .find(|v| !(v.is_finite() && **v > 0.0))
                 {
@@ -629,7 +701,7 @@ impl Ctx<'_> {
                     ));
                 }
                 Shape::Box {
-                    size: Vec3::from(*size.get_ref()) * units.length,
+                    size: Vec3::from(size.get_ref().0) * units.length,
                 }
             }
             "sphere" => Shape::Sphere {
@@ -646,10 +718,18 @@ impl Ctx<'_> {
             _ => self.mesh(sh, units)?,
         };
         let (t, r) = self.tr_r(sh.tr.as_ref(), sh.r.as_ref(), units)?;
-        Ok(PlacedShape {
+        let placed = PlacedShape {
             frame_from_shape: row_transform(t, r),
             shape: geometry,
-        })
+        };
+        // The one check of every shape entering the world (sizes, mesh vertices and caps).
+        let at = sh
+            .file
+            .as_ref()
+            .map(|f| f.span())
+            .unwrap_or_else(|| s.span());
+        placed.validate().map_err(|m| self.err(at, m))?;
+        Ok(placed)
     }
 
     /// A mesh shape: the file (relative to the robot file), its length unit and scale.
@@ -692,9 +772,9 @@ impl Ctx<'_> {
                 ),
             ));
         };
-        let path = dir.join(file.get_ref());
-        let (vertices, triangles) = crate::geometry::mesh::load_mesh(&path, unit * scale)
-            .map_err(|m| self.err(file.span(), m))?;
+        let (vertices, triangles) =
+            crate::geometry::mesh::load_mesh(dir, file.get_ref(), unit * scale)
+                .map_err(|m| self.err(file.span(), m))?;
         Ok(Shape::Mesh {
             vertices,
             triangles,
@@ -734,19 +814,18 @@ impl Ctx<'_> {
 
     fn tr_r(
         &self,
-        tr: Option<&Spanned<[Real; 3]>>,
-        r: Option<&Spanned<[Real; 3]>>,
+        tr: Option<&Spanned<Numbers<3>>>,
+        r: Option<&Spanned<Numbers<3>>>,
         units: &Units,
     ) -> Result<(Vec3, Vec3), ModelError> {
         let mut t = Vec3::zeros();
         if let Some(tr) = tr {
-            self.finite(tr, tr.get_ref(), "a translation")?;
-            t = Vec3::from(*tr.get_ref()) * units.length;
+            t = Vec3::from(tr.get_ref().0) * units.length;
+            self.lengths(tr, t.as_slice(), "a translation")?;
         }
         let mut rot = Vec3::zeros();
         if let Some(r) = r {
-            self.finite(r, r.get_ref(), "a rotation")?;
-            rot = Vec3::from(*r.get_ref()) * units.angle;
+            rot = Vec3::from(r.get_ref().0) * units.angle;
         }
         Ok((t, rot))
     }
@@ -850,7 +929,11 @@ impl Ctx<'_> {
                     None => Ok(0.0),
                     Some(x) => {
                         self.finite(x, &[*x.get_ref()], what)?;
-                        Ok(*x.get_ref() * scale)
+                        let v = *x.get_ref() * scale;
+                        if scale == units.length {
+                            self.lengths(x, &[v], what)?;
+                        }
+                        Ok(v)
                     }
                 }
             };
@@ -863,6 +946,14 @@ impl Ctx<'_> {
         };
         let p = dh::split(conv, &row);
         Ok((p.before, p.motion, p.offset, p.after))
+    }
+}
+
+/// The directory of a file (`.` for a bare file name): where the files it names are looked up.
+pub fn parent_dir(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
     }
 }
 

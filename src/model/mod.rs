@@ -25,7 +25,9 @@ use crate::geometry::PlacedShape;
 use crate::math::{rot_x, rot_y, rot_z, translation, Axis, Pose, Real, Vec3};
 use std::path::PathBuf;
 
-pub use file::{line_column, load_robot, parse_robot, parse_robot_in};
+pub use file::{
+    line_column, load_robot, parent_dir, parse_robot, parse_robot_in, Numbers, MAX_JOINTS,
+};
 
 /// What a joint does to its frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

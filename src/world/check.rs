@@ -260,6 +260,11 @@ impl Checker {
                         name: &str,
                         p: &PlacedShape| {
             let shape = p.shape.clone();
+            crate::geometry::check_pose(&p.frame_from_shape, &format!("{name}: shape position"))
+                .map_err(|message| WorldError::InvalidShape {
+                    what: shape.kind(),
+                    message,
+                })?;
             let built = super::build_shape(&shape)?;
             let mut frame_from_part = to_parry(&p.frame_from_shape);
             let corrected = super::parry_offset(&shape);
@@ -432,6 +437,7 @@ impl Checker {
         q: &[Real],
         flange_from_tcp: &Pose,
     ) -> Result<(), KinematicsError> {
+        world.refresh();
         forward_kinematics(model, &mut self.fk, q)?;
         let n = self.fk.world_from_link.len();
         for i in 0..n {
@@ -489,7 +495,10 @@ impl Checker {
         for (k, part) in self.parts.iter().enumerate() {
             let query_box = self.aabbs[k].loosened(margin);
             for leaf in world.bvh.intersect_aabb(&query_box) {
-                let b = &bodies[leaf as usize];
+                // The BVH is rebuilt by `place` (World::refresh): every leaf is a body.
+                let Some(b) = bodies.get(leaf as usize) else {
+                    continue;
+                };
                 if hit(
                     &self.poses[k],
                     part.shape.as_ref(),
@@ -522,7 +531,10 @@ impl Checker {
         if let Some(g) = &world.grasp {
             let query_box = self.grasp_aabb.loosened(margin);
             for leaf in world.bvh.intersect_aabb(&query_box) {
-                let b = &bodies[leaf as usize];
+                // The BVH is rebuilt by `place` (World::refresh): every leaf is a body.
+                let Some(b) = bodies.get(leaf as usize) else {
+                    continue;
+                };
                 if hit(
                     &g.body.pose,
                     g.body.shape.as_ref(),

@@ -52,8 +52,20 @@ pub enum WorldError {
     Attached(String),
 }
 
+/// Most objects a cell may hold.
+pub const MAX_OBJECTS: usize = 10_000;
+
 /// Validates a shape's numbers and builds the parry shape.
 fn build_shape(shape: &Shape) -> Result<SharedShape, WorldError> {
+    // The one check every shape entering the world passes ([`Shape::validate`]): finite,
+    // sane sizes, mesh caps. Parry itself panics on some of what it refuses (an infinite
+    // mesh vertex, a box of 1e308 m).
+    shape
+        .validate()
+        .map_err(|message| WorldError::InvalidShape {
+            what: shape.kind(),
+            message,
+        })?;
     let positive = |what: &'static str, v: Real| {
         if v.is_finite() && v > 0.0 {
             Ok(v)
@@ -186,7 +198,13 @@ pub(crate) struct Grasp {
 #[derive(Clone, Default)]
 pub struct World {
     pub(crate) bodies: Vec<Placed>,
+    /// Index of each free object in `bodies`, by name.
+    index: std::collections::HashMap<String, usize>,
+    /// Over `bodies`; rebuilt lazily ([`World::refresh`]) so that adding n objects costs
+    /// O(n log n) in all, not a rebuild per object.
     pub(crate) bvh: Bvh,
+    /// The BVH no longer matches `bodies`.
+    stale: bool,
     pub(crate) grasp: Option<Grasp>,
     /// Bumped on every change (callers cache against it).
     revision: u64,
@@ -242,26 +260,44 @@ impl World {
     }
 
     fn index(&self, name: &str) -> Result<usize, WorldError> {
-        self.bodies
-            .iter()
-            .position(|b| b.object.name == name)
+        self.index
+            .get(name)
+            .copied()
             .ok_or_else(|| WorldError::NoSuchObject {
                 name: name.to_string(),
-                known: self.names(),
+                known: self.names().into_iter().take(20).collect(),
             })
     }
 
+    /// The objects changed: the BVH is rebuilt before the next query.
     fn rebuild(&mut self) {
-        let leaves: Vec<Aabb> = self.bodies.iter().map(|b| b.aabb).collect();
-        self.bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &leaves);
+        self.stale = true;
         self.revision += 1;
     }
 
-    /// Adds an object; names are unique.
+    fn reindex(&mut self) {
+        self.index = self
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (b.object.name.clone(), i))
+            .collect();
+    }
+
+    /// Rebuilds the broad phase if objects changed since the last query (the checker calls
+    /// this before every query; [`crate::world::Checker::place`]).
+    pub fn refresh(&mut self) {
+        if self.stale {
+            let leaves: Vec<Aabb> = self.bodies.iter().map(|b| b.aabb).collect();
+            self.bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &leaves);
+            self.stale = false;
+        }
+    }
+
+    /// Adds an object; names are unique, at most [`MAX_OBJECTS`], shape and pose checked
+    /// ([`Shape::validate`], [`crate::geometry::check_pose`]).
     pub fn add(&mut self, object: Object) -> Result<(), WorldError> {
-        if self.bodies.iter().any(|b| b.object.name == object.name)
-            || self.attached() == Some(object.name.as_str())
-        {
+        if self.index.contains_key(&object.name) || self.attached() == Some(object.name.as_str()) {
             return Err(WorldError::Duplicate(object.name));
         }
         if object.name.trim().is_empty() {
@@ -270,7 +306,21 @@ impl World {
                 message: "an object needs a non-empty name".into(),
             });
         }
+        if self.bodies.len() >= MAX_OBJECTS {
+            return Err(WorldError::InvalidShape {
+                what: "object",
+                message: format!("a cell holds at most {MAX_OBJECTS} objects"),
+            });
+        }
+        crate::geometry::check_pose(&object.world_from_object, "object position").map_err(
+            |message| WorldError::InvalidShape {
+                what: "object",
+                message,
+            },
+        )?;
+        let name = object.name.clone();
         self.bodies.push(Placed::new(object)?);
+        self.index.insert(name, self.bodies.len() - 1);
         self.rebuild();
         Ok(())
     }
@@ -281,6 +331,12 @@ impl World {
             return Err(WorldError::Attached(name.to_string()));
         }
         let i = self.index(name)?;
+        crate::geometry::check_pose(&world_from_object, "object position").map_err(|message| {
+            WorldError::InvalidShape {
+                what: "object",
+                message,
+            }
+        })?;
         self.bodies[i].place(world_from_object);
         self.rebuild();
         Ok(())
@@ -293,6 +349,7 @@ impl World {
         }
         let i = self.index(name)?;
         let b = self.bodies.remove(i);
+        self.reindex();
         self.rebuild();
         Ok(b.object)
     }
@@ -313,6 +370,7 @@ impl World {
         }
         let i = self.index(name)?;
         let body = self.bodies.remove(i);
+        self.reindex();
         let tcp_from_object = world_from_tcp.inverse() * body.object.world_from_object;
         self.grasp = Some(Grasp {
             body,
@@ -328,6 +386,7 @@ impl World {
         g.body.place(world_from_tcp * g.tcp_from_object);
         let name = g.body.object.name.clone();
         self.bodies.push(g.body);
+        self.index.insert(name.clone(), self.bodies.len() - 1);
         self.rebuild();
         Some(name)
     }

@@ -29,8 +29,9 @@
 //! ```
 
 use super::{Object, World, WorldError};
-use crate::geometry::{mesh, Shape};
+use crate::geometry::{check_pose, mesh, Shape};
 use crate::math::{Pose, Real, Vec3};
+use crate::model::Numbers;
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -58,10 +59,8 @@ struct RawUnits {
 struct RawFrame {
     name: Spanned<String>,
     parent: Option<Spanned<String>>,
-    #[serde(default)]
-    tr: [Real; 3],
-    #[serde(default)]
-    r: [Real; 3],
+    tr: Option<Spanned<Numbers<3>>>,
+    r: Option<Spanned<Numbers<3>>>,
 }
 
 #[derive(Deserialize)]
@@ -70,24 +69,31 @@ struct RawObject {
     name: Spanned<String>,
     frame: Option<Spanned<String>>,
     shape: Spanned<String>,
-    size: Option<Spanned<[Real; 3]>>,
+    size: Option<Spanned<Numbers<3>>>,
     radius: Option<Spanned<Real>>,
     height: Option<Spanned<Real>>,
     file: Option<Spanned<String>>,
-    #[serde(default)]
-    tr: [Real; 3],
-    #[serde(default)]
-    r: [Real; 3],
+    tr: Option<Spanned<Numbers<3>>>,
+    r: Option<Spanned<Numbers<3>>>,
+}
+
+/// `tr` or `r` as numbers (zeros when absent).
+fn triple(v: &Option<Spanned<Numbers<3>>>) -> [Real; 3] {
+    v.as_ref().map(|x| x.get_ref().0).unwrap_or([0.0; 3])
 }
 
 /// Reads a scene file; mesh files are looked up next to it.
 pub fn load_scene(path: &Path) -> Result<World, WorldError> {
-    let text = std::fs::read_to_string(path).map_err(|e| WorldError::Io {
+    let text = crate::files::read_text(path).map_err(|e| WorldError::Io {
         path: path.display().to_string(),
         what: "scene file",
         message: e.to_string(),
     })?;
-    parse_scene(&text, &path.display().to_string(), path.parent())
+    parse_scene(
+        &text,
+        &path.display().to_string(),
+        Some(crate::model::parent_dir(path)),
+    )
 }
 
 /// Parses a scene file's text; `origin` names it in errors, `dir` resolves mesh files.
@@ -163,7 +169,10 @@ pub fn parse_scene(text: &str, origin: &str, dir: Option<&Path>) -> Result<World
             Some(p) => find(&frames, p)?,
             None => Pose::identity(),
         };
-        frames.push((f.name.get_ref().clone(), parent * pose(&f.tr, &f.r)));
+        let world_from_frame = parent * pose(&triple(&f.tr), &triple(&f.r));
+        check_pose(&world_from_frame, &format!("frame {:?}", f.name.get_ref()))
+            .map_err(|m| err(f.tr.as_ref().map(|t| t.span()).unwrap_or(f.name.span()), m))?;
+        frames.push((f.name.get_ref().clone(), world_from_frame));
     }
     let mut world = World::new();
     for so in &raw.object {
@@ -172,31 +181,65 @@ pub fn parse_scene(text: &str, origin: &str, dir: Option<&Path>) -> Result<World
             Some(f) => (f.get_ref().clone(), find(&frames, f)?),
             None => ("world".to_string(), Pose::identity()),
         };
+        let name = o.name.get_ref();
+        let kind = o.shape.get_ref().as_str();
+        let wanted: &[&str] = match kind {
+            "box" => &["size"],
+            "sphere" => &["radius"],
+            "cylinder" | "capsule" => &["radius", "height"],
+            "mesh" => &["file"],
+            other => {
+                return Err(err(
+                    o.shape.span(),
+                    format!(
+                        "unknown shape {other:?}: expected box, sphere, cylinder, capsule or mesh"
+                    ),
+                ))
+            }
+        };
+        // A key of another shape (`size` on a sphere) is a mistake, not something to ignore.
+        for (key, span) in [
+            ("size", o.size.as_ref().map(|v| v.span())),
+            ("radius", o.radius.as_ref().map(|v| v.span())),
+            ("height", o.height.as_ref().map(|v| v.span())),
+            ("file", o.file.as_ref().map(|v| v.span())),
+        ] {
+            if let (Some(span), false) = (span, wanted.contains(&key)) {
+                return Err(err(
+                    span,
+                    format!(
+                        "object {name:?}: key `{key}` does not belong to a {kind} (it takes {})",
+                        wanted.join(", ")
+                    ),
+                ));
+            }
+        }
         let need = |v: &Option<Spanned<Real>>, what: &str| -> Result<Real, WorldError> {
             match v {
                 Some(x) => Ok(*x.get_ref() * length),
                 None => Err(err(
                     so.span(),
-                    format!(
-                        "object {:?}: a {} needs `{what}`",
-                        o.name.get_ref(),
-                        o.shape.get_ref()
-                    ),
+                    format!("object {name:?}: a {kind} needs `{what}`"),
                 )),
             }
         };
-        let shape = match o.shape.get_ref().as_str() {
+        // Where a bad number is reported: the value itself where there is one.
+        let at = o
+            .size
+            .as_ref()
+            .map(|v| v.span())
+            .or(o.radius.as_ref().map(|v| v.span()))
+            .or(o.file.as_ref().map(|v| v.span()))
+            .unwrap_or(o.shape.span());
+        let shape = match kind {
             "box" => match &o.size {
                 Some(s) => Shape::Box {
-                    size: Vec3::new(s.get_ref()[0], s.get_ref()[1], s.get_ref()[2]) * length,
+                    size: Vec3::from(s.get_ref().0) * length,
                 },
                 None => {
                     return Err(err(
                         so.span(),
-                        format!(
-                            "object {:?}: a box needs `size = [x, y, z]`",
-                            o.name.get_ref()
-                        ),
+                        format!("object {name:?}: a box needs `size = [x, y, z]`"),
                     ))
                 }
             },
@@ -211,46 +254,38 @@ pub fn parse_scene(text: &str, origin: &str, dir: Option<&Path>) -> Result<World
                 radius: need(&o.radius, "radius")?,
                 height: need(&o.height, "height")?,
             },
-            "mesh" => {
+            _ => {
                 let Some(file) = &o.file else {
                     return Err(err(
                         so.span(),
-                        format!("object {:?}: a mesh needs `file`", o.name.get_ref()),
+                        format!("object {name:?}: a mesh needs `file`"),
                     ));
                 };
-                let path = dir.unwrap_or(Path::new(".")).join(file.get_ref());
-                let bytes = std::fs::read(&path).map_err(|e| {
-                    err(
+                let Some(dir) = dir else {
+                    return Err(err(
                         file.span(),
-                        format!("cannot read mesh {}: {e}", path.display()),
-                    )
-                })?;
-                let parsed = if file.get_ref().to_ascii_lowercase().ends_with(".obj") {
-                    mesh::parse_obj(&String::from_utf8_lossy(&bytes), length)
-                } else {
-                    mesh::parse_stl(&bytes, length)
+                        format!("object {name:?}: a scene given as text has no directory to find mesh {:?} in; load it from a file", file.get_ref()),
+                    ));
                 };
-                let (vertices, triangles) = parsed
-                    .map_err(|m| err(file.span(), format!("mesh {}: {m}", path.display())))?;
+                let (vertices, triangles) = mesh::load_mesh(dir, file.get_ref(), length)
+                    .map_err(|m| err(file.span(), format!("object {name:?}: {m}")))?;
                 Shape::Mesh {
                     vertices,
                     triangles,
                 }
             }
-            other => {
-                return Err(err(
-                    o.shape.span(),
-                    format!(
-                        "unknown shape {other:?}: expected box, sphere, cylinder, capsule or mesh"
-                    ),
-                ))
-            }
         };
+        shape
+            .validate()
+            .map_err(|m| err(at, format!("object {name:?}: {m}")))?;
+        let world_from_object = world_from_frame * pose(&triple(&o.tr), &triple(&o.r));
+        check_pose(&world_from_object, &format!("object {name:?}: position"))
+            .map_err(|m| err(o.tr.as_ref().map(|t| t.span()).unwrap_or(o.name.span()), m))?;
         let object = Object {
             name: o.name.get_ref().clone(),
             shape,
             frame: frame_name,
-            world_from_object: world_from_frame * pose(&o.tr, &o.r),
+            world_from_object,
         };
         world
             .add(object)
