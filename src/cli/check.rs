@@ -4,6 +4,7 @@
 //! check then ends with `interrupted` and exit status 1 (the scripts not yet run are not
 //! counted).
 
+use super::output::outln;
 use super::run::render_error;
 use anyhow::Context;
 use robosim::script::{run_file, PrintSink, ScriptOptions};
@@ -45,8 +46,8 @@ pub fn check(paths: &[PathBuf], opts: &ScriptOptions) -> anyhow::Result<ExitCode
         let result = run_file(script, opts, sink);
         let ms = start.elapsed().as_secs_f64() * 1e3;
         if interrupted() {
-            println!("INTERRUPTED {} ({ms:.0} ms)", script.display());
-            println!(
+            outln!("INTERRUPTED {} ({ms:.0} ms)", script.display());
+            outln!(
                 "{passed} passed, {failed} failed, interrupted ({} of {} scripts not run)",
                 scripts.len() - i - 1,
                 scripts.len()
@@ -57,25 +58,25 @@ pub fn check(paths: &[PathBuf], opts: &ScriptOptions) -> anyhow::Result<ExitCode
         match result {
             Ok(_) => {
                 passed += 1;
-                println!("ok     {} ({ms:.0} ms)", script.display());
+                outln!("ok     {} ({ms:.0} ms)", script.display());
             }
             Err(e) => {
                 failed += 1;
-                println!("FAILED {} ({ms:.0} ms)", script.display());
+                outln!("FAILED {} ({ms:.0} ms)", script.display());
                 for line in render_error(&e).lines() {
-                    println!("       {line}");
+                    outln!("       {line}");
                 }
                 let out = output.borrow();
                 if !out.is_empty() {
-                    println!("       output:");
+                    outln!("       output:");
                     for line in out.lines() {
-                        println!("       | {line}");
+                        outln!("       | {line}");
                     }
                 }
             }
         }
     }
-    println!("{passed} passed, {failed} failed");
+    outln!("{passed} passed, {failed} failed");
     Ok(if failed == 0 {
         ExitCode::SUCCESS
     } else {

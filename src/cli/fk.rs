@@ -1,6 +1,7 @@
 //! `robosim fk ROBOT --joints q1,q2,... [--deg] [--json]`.
 
 use super::joints::{joint_vector, warn_outside_limits};
+use super::output::outln;
 use robosim::kinematics::{forward_kinematics, FkData};
 use robosim::math::{pose_to_matrix, quat_from_rotation, quat_to_wxyz, ypr_from_rotation, Pose};
 use robosim::model::{fmt_joint, load_robot};
@@ -18,7 +19,7 @@ pub fn fk(robot: &str, joints: &str, deg: bool, json: bool) -> anyhow::Result<Ex
             .map(|(name, pose)| serde_json::json!({ "name": name, "pose": rows(&pose) }))
             .collect();
         let out = serde_json::json!({ "tcp": rows(&data.world_from_tcp), "frames": frames });
-        println!("{out}");
+        outln!("{out}");
     } else {
         print_text(&model, &q, &data.world_from_tcp);
     }
@@ -33,16 +34,16 @@ fn rows(p: &Pose) -> Vec<[f64; 4]> {
 }
 
 fn print_text(model: &robosim::model::RobotModel, q: &[f64], tcp: &Pose) {
-    println!("robot  {} ({} joints)", model.name, model.dof());
+    outln!("robot  {} ({} joints)", model.name, model.dof());
     let joints: Vec<String> = model
         .joints
         .iter()
         .zip(q)
         .map(|(j, v)| format!("{}={}", j.name, fmt_joint(*v, j.motion.is_revolute())))
         .collect();
-    println!("joints {}", joints.join(" "));
+    outln!("joints {}", joints.join(" "));
     let t = tcp.translation.vector;
-    println!(
+    outln!(
         "tcp    x = {:.6} m, y = {:.6} m, z = {:.6} m   ({:.3}, {:.3}, {:.3}) mm",
         t.x,
         t.y,
@@ -52,17 +53,17 @@ fn print_text(model: &robosim::model::RobotModel, q: &[f64], tcp: &Pose) {
         t.z * 1e3
     );
     let [a, b, c] = ypr_from_rotation(&tcp.rotation);
-    println!(
+    outln!(
         "       yaw-pitch-roll Rz·Ry·Rx = ({:.4}°, {:.4}°, {:.4}°)",
         a.to_degrees(),
         b.to_degrees(),
         c.to_degrees()
     );
     let [w, x, y, z] = quat_to_wxyz(&quat_from_rotation(&tcp.rotation));
-    println!("       quaternion (w, x, y, z) = ({w:.6}, {x:.6}, {y:.6}, {z:.6})");
+    outln!("       quaternion (w, x, y, z) = ({w:.6}, {x:.6}, {y:.6}, {z:.6})");
     let m = tcp.rotation.matrix();
     for r in 0..3 {
-        println!(
+        outln!(
             "       [{:9.6} {:9.6} {:9.6}]",
             m[(r, 0)],
             m[(r, 1)],

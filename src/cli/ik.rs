@@ -6,6 +6,7 @@
 //! (robot file, JSON, a matrix that is not a homogeneous transform, `--near` values).
 
 use super::joints::joint_vector;
+use super::output::outln;
 use anyhow::{bail, Context};
 use robosim::kinematics::ik::{
     abb_quadrant, ik_numeric, joint_distance, kuka_turn, turn_of, AnalyticIk, Config, Expand,
@@ -52,7 +53,7 @@ pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
             if args.json {
                 let list: Vec<Value> = solutions.iter().map(solution_json).collect();
                 let out = json!({ "solver": solver.structure.name(), "solutions": list });
-                println!("{out}");
+                outln!("{out}");
             } else {
                 print_table(&model, &header, &solutions);
             }
@@ -87,7 +88,7 @@ fn numeric(
         s["attempts"] = json!(result.attempts);
         s["position_error"] = json!(result.position_error);
         s["orientation_error"] = json!(result.orientation_error);
-        println!("{}", json!({ "solver": "numeric", "solutions": [s] }));
+        outln!("{}", json!({ "solver": "numeric", "solutions": [s] }));
     } else {
         let state = if result.converged {
             "converged"
@@ -183,7 +184,7 @@ fn solution_json(s: &IkSolution) -> Value {
 /// A table in degrees (millimetres for prismatic joints) with labels and a limits column.
 fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
     let n = solutions.len();
-    println!(
+    outln!(
         "robot  {} ({} joints), {header}: {n} solution{}",
         model.name,
         model.dof(),
@@ -195,7 +196,7 @@ fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
         .enumerate()
         .map(|(i, j)| format!("q{} = {}", i + 1, j.name))
         .collect();
-    println!("joints {}", names.join(", "));
+    outln!("joints {}", names.join(", "));
     let width = solutions
         .iter()
         .map(|s| s.config.label().len())
@@ -206,7 +207,7 @@ fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
     for i in 0..model.dof() {
         head.push_str(&format!(" {:>11}", format!("q{}", i + 1)));
     }
-    println!("{head}  limits");
+    outln!("{head}  limits");
     for (k, s) in solutions.iter().enumerate() {
         let mut line = format!("{:>3}  {:<width$}", k + 1, s.config.label());
         for (j, v) in model.joints.iter().zip(&s.joints) {
@@ -226,7 +227,7 @@ fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
                 .collect();
             format!("outside ({})", outside.join(", "))
         };
-        println!("{line}  {limits}");
+        outln!("{line}  {limits}");
     }
 }
 

@@ -2,6 +2,7 @@
 //! Jacobian (rows vx vy vz wx wy wz), manipulability, condition number and singularities.
 
 use super::joints::{joint_vector, warn_outside_limits};
+use super::output::outln;
 use robosim::kinematics::singularity::singularities;
 use robosim::kinematics::{
     condition_number, jacobian, manipulability, JacobianData, JacobianFrame,
@@ -60,9 +61,9 @@ pub fn jacobian_cmd(
             "condition_number": cond,
             "singularities": sing,
         });
-        println!("{out}");
+        outln!("{out}");
     } else {
-        println!(
+        outln!(
             "robot  {} ({} joints), Jacobian in the {frame_name} frame (linear rows m/s per unit, angular rows rad/s per unit)",
             model.name,
             model.dof()
@@ -71,21 +72,21 @@ pub fn jacobian_cmd(
         for c in 0..j.ncols() {
             head.push_str(&format!(" {:>10}", format!("q{}", c + 1)));
         }
-        println!("{head}");
+        outln!("{head}");
         for (r, name) in ROW_NAMES.iter().enumerate() {
             let mut line = format!("{name:>4}");
             for c in 0..j.ncols() {
                 line.push_str(&format!(" {:>10.6}", j[(r, c)]));
             }
-            println!("{line}");
+            outln!("{line}");
         }
-        println!("manipulability   {w:.6e}");
-        println!("condition number {cond:.6e}");
+        outln!("manipulability   {w:.6e}");
+        outln!("condition number {cond:.6e}");
         if found.is_empty() {
-            println!("singularities    none");
+            outln!("singularities    none");
         }
         for s in &found {
-            println!(
+            outln!(
                 "singularity      {} (measure {:.3e}): {}",
                 s.kind.name(),
                 s.measure,

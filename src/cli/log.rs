@@ -1,81 +1,51 @@
 //! `robosim log info FILE`, `robosim log export FILE --topic T --csv [OUT]` and
 //! `robosim log recover IN OUT`.
+//!
+//! Exit status: 0 when everything that was written completely could be read (a recording
+//! cut short by a hard kill counts: its unfinished last chunk was never complete); 1 when
+//! damaged data had to be skipped (the output holds what could be read, and stderr says
+//! where the damage is and how much was recovered); 2 when the file cannot be read at all
+//! or is not an MCAP file, or an output is refused (it is the input).
 
+use super::output::{stdout, Quiet};
 use anyhow::Context;
-use std::io::{ErrorKind, Write};
+use robosim::log::{Damage, FileInfo};
+use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
-
-/// Standard output for listings: once the reader has gone (`robosim log info F | head -1`)
-/// the rest is dropped quietly, where `println!` would panic on the broken pipe. Other
-/// write errors stay errors.
-struct Quiet<W> {
-    inner: W,
-    closed: bool,
-}
-
-impl<W: Write> Quiet<W> {
-    fn new(inner: W) -> Quiet<W> {
-        Quiet {
-            inner,
-            closed: false,
-        }
-    }
-
-    fn settle<T>(&mut self, r: std::io::Result<T>, gone: T) -> std::io::Result<T> {
-        match r {
-            Err(e) if e.kind() == ErrorKind::BrokenPipe => {
-                self.closed = true;
-                Ok(gone)
-            }
-            r => r,
-        }
-    }
-}
-
-impl<W: Write> Write for Quiet<W> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        if self.closed {
-            return Ok(buf.len());
-        }
-        let r = self.inner.write(buf);
-        self.settle(r, buf.len())
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        if self.closed {
-            return Ok(());
-        }
-        let r = self.inner.flush();
-        self.settle(r, ())
-    }
-}
-
-fn stdout() -> Quiet<std::io::StdoutLock<'static>> {
-    Quiet::new(std::io::stdout().lock())
-}
 
 pub fn info(file: &Path) -> anyhow::Result<ExitCode> {
     let info = robosim::log::info(file)?;
     print_info(&mut stdout(), file, &info).context("cannot write to standard output")?;
-    Ok(ExitCode::SUCCESS)
+    Ok(report_damage(&info.damage, None))
 }
 
-fn print_info(
-    out: &mut impl Write,
-    file: &Path,
-    info: &robosim::log::FileInfo,
-) -> std::io::Result<()> {
+/// The state line: complete, cut short or damaged.
+fn state(info: &FileInfo) -> String {
+    let d = &info.damage;
+    if d.data_skipped() {
+        "damaged: some records could not be read (see below); `robosim log recover` keeps what can be read".into()
+    } else if info.complete {
+        "complete".into()
+    } else {
+        "cut short (no summary): `robosim log recover` rewrites it".into()
+    }
+}
+
+/// "1343 of 25782" when the summary's count differs from what was read.
+fn count_of(read: u64, expected: Option<u64>) -> String {
+    match expected {
+        Some(n) if n != read => format!("{read} of {n} (the summary's count)"),
+        _ => read.to_string(),
+    }
+}
+
+fn print_info(out: &mut impl Write, file: &Path, info: &FileInfo) -> std::io::Result<()> {
     writeln!(out, "file      {}", file.display())?;
-    writeln!(
-        out,
-        "state     {}",
-        if info.complete {
-            "complete"
-        } else {
-            "cut short (no summary): `robosim log recover` rewrites it"
-        }
-    )?;
+    writeln!(out, "state     {}", state(info))?;
+    for line in info.damage.describe() {
+        writeln!(out, "          {line}")?;
+    }
     for (name, m) in &info.metadata {
         let pairs: Vec<String> = m.iter().map(|(k, v)| format!("{k}={v}")).collect();
         writeln!(out, "metadata  {name}: {}", pairs.join(", "))?;
@@ -86,11 +56,15 @@ fn print_info(
             "time      {:.3} s .. {:.3} s (duration {:.3} s, simulated)",
             a as f64 * 1e-9,
             b as f64 * 1e-9,
-            (b - a) as f64 * 1e-9
+            b.saturating_sub(a) as f64 * 1e-9
         )?,
         None => writeln!(out, "time      no messages")?,
     }
-    writeln!(out, "messages  {}", info.messages)?;
+    writeln!(
+        out,
+        "messages  {}",
+        count_of(info.messages, info.expected_messages)
+    )?;
     writeln!(out, "channels  {}", info.channels.len())?;
     let width = info
         .channels
@@ -108,40 +82,70 @@ fn print_info(
     out.flush()
 }
 
+/// Damage on stderr; exit status 1 when data was skipped (`what` says what was written).
+fn report_damage(d: &Damage, what: Option<&str>) -> ExitCode {
+    if !d.data_skipped() {
+        return ExitCode::SUCCESS;
+    }
+    for line in d.describe() {
+        eprintln!("warning: {line}");
+    }
+    if let Some(what) = what {
+        eprintln!("error: the recording is damaged; {what}, the damaged parts are missing");
+    } else {
+        eprintln!("error: the recording is damaged");
+    }
+    ExitCode::from(1)
+}
+
 pub fn export(file: &Path, topic: &str, out: Option<&Path>) -> anyhow::Result<ExitCode> {
-    let rows = match out {
+    let done = match out {
         Some(path) => {
-            let f = std::fs::File::create(path)
-                .with_context(|| format!("cannot create {}", path.display()))?;
-            let mut w = std::io::BufWriter::new(f);
-            let n = robosim::log::export_csv(file, topic, &mut w)?;
-            w.flush()
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            eprintln!("{n} rows of {topic} written to {}", path.display());
-            n
+            let done = robosim::log::export_csv_to(file, topic, path)?;
+            eprintln!(
+                "{} rows of {topic} written to {}",
+                done.rows,
+                path.display()
+            );
+            done
         }
         None => {
-            let mut w = std::io::BufWriter::new(stdout());
+            let mut w = std::io::BufWriter::new(Quiet::new(std::io::stdout().lock()));
             robosim::log::export_csv(file, topic, &mut w)?
         }
     };
-    let _ = rows;
-    Ok(ExitCode::SUCCESS)
+    if done.damage.cut_short.is_some() && !done.damage.data_skipped() {
+        eprintln!("note: the recording was cut short; its unfinished last chunk is not exported");
+    }
+    Ok(report_damage(
+        &done.damage,
+        Some(&format!("{} rows were exported", done.rows)),
+    ))
 }
 
 pub fn recover(input: &Path, output: &Path) -> anyhow::Result<ExitCode> {
     let r = robosim::log::recover(input, output)?;
+    let how = if r.damage.data_skipped() {
+        " (the input is damaged: see the warnings)".to_string()
+    } else if r.was_truncated {
+        match r.damage.cut_short {
+            Some((offset, have)) => format!(
+                " (the input was cut short: the unfinished chunk at byte {offset}, {have} bytes, is lost)"
+            ),
+            None => " (the input was cut short)".into(),
+        }
+    } else {
+        " (the input was complete)".into()
+    };
     writeln!(
         stdout(),
-        "{} messages written to {}{}",
-        r.messages,
+        "{} messages written to {}{how}",
+        count_of(r.messages, r.expected_messages),
         output.display(),
-        if r.was_truncated {
-            " (the input was cut short)"
-        } else {
-            " (the input was complete)"
-        }
     )
     .context("cannot write to standard output")?;
-    Ok(ExitCode::SUCCESS)
+    Ok(report_damage(
+        &r.damage,
+        Some(&format!("{} messages were recovered", r.messages)),
+    ))
 }

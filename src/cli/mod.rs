@@ -10,6 +10,7 @@ mod ik;
 mod jacobian;
 mod joints;
 mod log;
+pub mod output;
 mod repl;
 mod run;
 
@@ -181,8 +182,17 @@ enum Command {
     },
 }
 
-/// Parses the arguments and runs the command.
+/// Parses the arguments and runs the command; a failed write to standard output (other
+/// than a reader hanging up) is reported at the end.
 pub fn run() -> anyhow::Result<ExitCode> {
+    let code = command()?;
+    if let Some(e) = output::finish() {
+        anyhow::bail!("cannot write to standard output: {e}");
+    }
+    Ok(code)
+}
+
+fn command() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run { script, args, log } => {

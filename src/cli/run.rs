@@ -1,6 +1,7 @@
 //! `robosim run SCRIPT`: runs a program; a script error prints `file:line:column`, the source
 //! line with a caret under the column, and the message. Ctrl-C stops the script cleanly.
 
+use super::output::outln;
 use robosim::script::{run_file, PrintSink, ScriptError, ScriptOptions};
 use std::io::Write;
 use std::path::Path;
@@ -20,7 +21,7 @@ pub fn run(script: &Path, opts: &ScriptOptions) -> anyhow::Result<ExitCode> {
     match run_file(script, opts, sink) {
         Ok(report) => {
             if let (Some(robot), Some(t)) = (&report.robot, report.cycle_time) {
-                println!("cycle time: {t:.3} s ({robot})");
+                outln!("cycle time: {t:.3} s ({robot})");
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -38,13 +38,15 @@ mod read;
 mod schemas;
 mod writer;
 
-pub use read::{export_csv, info, recover, ChannelInfo, FileInfo, Recovered};
+pub use read::{
+    describe_error, export_csv, export_csv_to, info, recover, ChannelInfo, Damage, Exported,
+    FileInfo, Recovered, Skipped, MAX_RECORD_BYTES,
+};
 
 use crate::geometry::Shape;
 use crate::math::{quat_from_rotation, Pose, Real, Rotation, Vec3};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use writer::{Background, Batch, Op};
@@ -61,6 +63,9 @@ pub enum LogError {
     Write { path: PathBuf, message: String },
     #[error("{path}: cannot read recording: {message}")]
     Read { path: PathBuf, message: String },
+    /// An output that would destroy an input (it is the input, also through a link).
+    #[error("{path}: refused: {message}")]
+    Refused { path: PathBuf, message: String },
     #[error("{path}: no channel with topic {topic:?} (topics: {known})")]
     NoSuchTopic {
         path: PathBuf,
@@ -520,13 +525,15 @@ const LINK_DIAMETER: Real = 0.06;
 impl Recorder {
     /// Creates (truncates) the file at `path` and writes the header, schemas and channels.
     pub fn create(path: &Path, opts: RecorderOptions) -> Result<Recorder, LogError> {
-        let file = File::create(path).map_err(|source| LogError::Create {
+        // Written in place (a hard kill leaves the completed chunks recoverable), locked so
+        // that a second writer gets an error instead of corrupting it (crate::files).
+        let file = crate::files::create_locked(path).map_err(|source| LogError::Create {
             path: path.to_path_buf(),
             source,
         })?;
         let werr = |e: mcap::McapError| LogError::Write {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: read::describe_error(&e),
         };
         let (compression, level) = match opts.compression {
             Compression::Zstd => (Some(mcap::Compression::Zstd), 1),

@@ -1,16 +1,56 @@
 //! Reading recordings back: a summary for `robosim log info`, CSV export, and recovery of a
-//! file cut short by a hard kill.
+//! file cut short by a hard kill or damaged on disk.
 //!
-//! Every reader here streams the data section and does not need the summary, so it works on
-//! complete and on truncated files alike: it reads every message of the completed chunks and
-//! stops at the first record it cannot parse (the unterminated last chunk).
+//! Every reader here streams the data section record by record and does not need the
+//! summary, so it works on complete, truncated and damaged files alike. Nothing in the file
+//! is trusted before it is checked ([`scan`]):
+//!
+//! * the file must start with the MCAP magic, else it is "not an MCAP file" (an empty file,
+//!   `/etc/passwd`) and nothing else is read;
+//! * every record length is checked against the bytes left in the file before anything is
+//!   read or allocated, and no record, compressed chunk or decompressed chunk may exceed
+//!   [`MAX_RECORD_BYTES`]; a chunk's inner records are read with the same limit. The mcap
+//!   crate's own readers trust these lengths (a length of 2⁶⁴−1 panics, 2⁴⁰ allocates 1 TB),
+//!   so they only ever see records checked here;
+//! * a chunk that cannot be read (bad CRC, bad compressed data, a bad inner record) is
+//!   skipped as a whole and reading goes on with the next record: [`Damage::skipped`];
+//! * a record that runs past the end of the file is where a recording cut short by a hard
+//!   kill ends ([`Damage::cut_short`], the normal case `log recover` exists for); a length
+//!   no recording could have written stops reading there ([`Damage::stopped`]).
+//!
+//! What was read and what was lost is reported: [`FileInfo`], [`Exported`], [`Recovered`]
+//! all carry the [`Damage`], and the summary's message count when the file has one, so the
+//! command line can say "1343 of 25 782 messages" and exit non-zero when data was skipped.
+//!
+//! Outputs (`log recover`, `log export --csv OUT`) are written to a temporary file next to
+//! the destination and renamed into place ([`crate::files::AtomicFile`]); an output that is
+//! the input, also through a link, is refused before anything is written.
 
 use super::LogError;
-use mcap::sans_io::LinearReaderOptions;
+use mcap::records::Record;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde_json::Value;
-use std::collections::BTreeMap;
-use std::io::{BufReader, BufWriter, Write};
+use std::borrow::Cow;
+use std::collections::{BTreeMap, HashMap};
+use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::Path;
+use std::sync::Arc;
+
+/// The 8 bytes every MCAP file starts (and a complete one ends) with.
+const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+/// Largest record, compressed chunk or decompressed chunk read (256 MiB). robosim's
+/// recorder closes chunks at 1 MiB; other writers default to a few MiB.
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+
+const OP_HEADER: u8 = 0x01;
+const OP_FOOTER: u8 = 0x02;
+const OP_SCHEMA: u8 = 0x03;
+const OP_CHANNEL: u8 = 0x04;
+const OP_MESSAGE: u8 = 0x05;
+const OP_CHUNK: u8 = 0x06;
+const OP_STATISTICS: u8 = 0x0B;
+const OP_METADATA: u8 = 0x0C;
+const OP_DATA_END: u8 = 0x0F;
 
 /// One channel of a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,6 +62,60 @@ pub struct ChannelInfo {
     pub messages: u64,
 }
 
+/// A part of a file that could not be read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    /// Byte offset of the record.
+    pub offset: u64,
+    /// What was wrong with it.
+    pub what: String,
+}
+
+impl std::fmt::Display for Skipped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "at byte {}: {}", self.offset, self.what)
+    }
+}
+
+/// What reading a file found besides its messages.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Damage {
+    /// The file ends inside a record (a recording cut short by a hard kill): the record's
+    /// offset and how many of its bytes were on disk. The completed records before it were read.
+    pub cut_short: Option<(u64, u64)>,
+    /// Damaged records that were skipped; reading went on after each.
+    pub skipped: Vec<Skipped>,
+    /// A record whose length no recording could have written: nothing after it was read.
+    pub stopped: Option<Skipped>,
+}
+
+impl Damage {
+    /// Whether data that was written completely could not be read (skipped or after a stop).
+    pub fn data_skipped(&self) -> bool {
+        !self.skipped.is_empty() || self.stopped.is_some()
+    }
+
+    /// One line per problem, for the command line.
+    pub fn describe(&self) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .skipped
+            .iter()
+            .map(|s| format!("damaged record skipped {s}"))
+            .collect();
+        if let Some(s) = &self.stopped {
+            out.push(format!(
+                "reading stopped {s}; nothing after it could be read"
+            ));
+        }
+        if let Some((offset, have)) = self.cut_short {
+            out.push(format!(
+                "cut short: the file ends inside the record at byte {offset} ({have} bytes of it on disk), an unfinished chunk"
+            ));
+        }
+        out
+    }
+}
+
 /// What `robosim log info` prints.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FileInfo {
@@ -30,10 +124,15 @@ pub struct FileInfo {
     pub messages: u64,
     /// First and last log time (ns), if there are messages.
     pub time_range: Option<(u64, u64)>,
-    /// The file ends with a summary and footer (false: cut short; `log recover` repairs it).
+    /// The file ends with a footer and the closing magic (false: cut short; `log recover`
+    /// repairs it).
     pub complete: bool,
     /// The Metadata records (name → key → value).
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// How many messages the summary's statistics say the file holds, when it has them.
+    pub expected_messages: Option<u64>,
+    /// What could not be read.
+    pub damage: Damage,
 }
 
 fn rerr(path: &Path, e: impl std::fmt::Display) -> LogError {
@@ -43,64 +142,341 @@ fn rerr(path: &Path, e: impl std::fmt::Display) -> LogError {
     }
 }
 
-fn lenient_reader(
-    path: &Path,
-) -> Result<mcap::io::MessageReader<BufReader<std::fs::File>>, LogError> {
-    let file = std::fs::File::open(path).map_err(|e| rerr(path, e))?;
-    Ok(mcap::io::MessageReader::new_with_options(
-        BufReader::new(file),
-        LinearReaderOptions::default().with_skip_end_magic(true),
-    ))
-}
-
-/// Every message that can be read, in file order, until the first damaged record; returns
-/// whether reading stopped early.
-fn for_each_message(
-    path: &Path,
-    mut f: impl FnMut(&mcap::Message<'static>) -> Result<(), LogError>,
-) -> Result<bool, LogError> {
-    for m in lenient_reader(path)? {
-        match m {
-            Ok(m) => f(&m)?,
-            Err(_) => return Ok(true),
+/// The message of an error with its causes: an I/O error inside (`No space left on device`)
+/// is what a user needs to see, not only "I/O error from writing, or reading a compression
+/// stream" around it.
+pub fn describe_error(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut io = None;
+    let mut parts = vec![e.to_string()];
+    let mut source = e.source();
+    while let Some(s) = source {
+        if let Some(x) = s.downcast_ref::<std::io::Error>() {
+            io.get_or_insert_with(|| x.to_string());
         }
+        let text = s.to_string();
+        if !parts.iter().any(|p| p.contains(&text)) {
+            parts.push(text);
+        }
+        source = s.source();
     }
-    Ok(false)
+    if let Some(x) = e.downcast_ref::<std::io::Error>() {
+        io.get_or_insert_with(|| x.to_string());
+    }
+    io.unwrap_or_else(|| parts.join(": "))
 }
 
-/// The Metadata records before the first damaged record.
-fn metadata(bytes: &[u8]) -> BTreeMap<String, BTreeMap<String, String>> {
-    let mut out = BTreeMap::new();
-    let Ok(reader) = mcap::read::LinearReader::new_with_options(
-        bytes,
-        mcap::read::Options::IgnoreEndMagic.into(),
-    ) else {
-        return out;
-    };
-    for record in reader {
+/// What [`scan`] hands to its caller.
+enum Item<'a> {
+    Message(&'a mcap::Message<'static>),
+}
+
+/// The state [`scan`] builds up besides the messages.
+#[derive(Default)]
+struct Scanned {
+    damage: Damage,
+    complete: bool,
+    expected_messages: Option<u64>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+/// Schemas and channels seen so far, by id.
+#[derive(Default)]
+struct Registry {
+    schemas: HashMap<u16, Arc<mcap::Schema<'static>>>,
+    channels: HashMap<u16, Arc<mcap::Channel<'static>>>,
+}
+
+impl Registry {
+    /// Takes in a schema or channel record; `Ok(None)` for other records, a message as
+    /// `Ok(Some)`, a message on an unknown channel as `Err`.
+    fn take(&mut self, record: Record<'_>) -> Result<Option<mcap::Message<'static>>, String> {
         match record {
-            Ok(mcap::records::Record::Metadata(m)) => {
-                out.insert(m.name.clone(), m.metadata.clone());
+            Record::Schema { header, data } => {
+                if header.id == 0 {
+                    return Err("schema id 0 is reserved".into());
+                }
+                self.schemas.insert(
+                    header.id,
+                    Arc::new(mcap::Schema {
+                        id: header.id,
+                        name: header.name,
+                        encoding: header.encoding,
+                        data: Cow::Owned(data.into_owned()),
+                    }),
+                );
+                Ok(None)
             }
-            Ok(_) => {}
-            Err(_) => break,
+            Record::Channel(c) => {
+                let schema = match c.schema_id {
+                    0 => None,
+                    id => Some(self.schemas.get(&id).cloned().ok_or_else(|| {
+                        format!("channel {:?} refers to unknown schema {id}", c.topic)
+                    })?),
+                };
+                self.channels.insert(
+                    c.id,
+                    Arc::new(mcap::Channel {
+                        id: c.id,
+                        topic: c.topic,
+                        schema,
+                        message_encoding: c.message_encoding,
+                        metadata: c.metadata,
+                    }),
+                );
+                Ok(None)
+            }
+            Record::Message { header, data } => {
+                let channel = self
+                    .channels
+                    .get(&header.channel_id)
+                    .cloned()
+                    .ok_or_else(|| format!("a message on unknown channel {}", header.channel_id))?;
+                Ok(Some(mcap::Message {
+                    channel,
+                    sequence: header.sequence,
+                    log_time: header.log_time,
+                    publish_time: header.publish_time,
+                    data: Cow::Owned(data.into_owned()),
+                }))
+            }
+            _ => Ok(None),
         }
     }
-    out
 }
 
-/// Channels, schemas, message counts, time range and metadata of the recording at `path`.
-pub fn info(path: &Path) -> Result<FileInfo, LogError> {
-    let bytes = std::fs::read(path).map_err(|e| rerr(path, e))?;
-    let complete = matches!(mcap::read::Summary::read(&bytes), Ok(Some(_)));
-    let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
-    let mut info = FileInfo {
-        complete,
-        metadata: metadata(&bytes),
-        ..Default::default()
+/// A chunk's header fields, read by hand with every length checked against the record
+/// (the crate's parser would be given only checked chunks).
+fn check_chunk(body: &[u8]) -> Result<u64, String> {
+    let u64_at = |o: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(body.get(o..o + 8)?.try_into().ok()?))
     };
+    let short = || "chunk header cut short".to_string();
+    let uncompressed = u64_at(16).ok_or_else(short)?;
+    let name_len = body
+        .get(28..32)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64)
+        .ok_or_else(short)?;
+    if name_len > 64 || 32 + name_len + 8 > body.len() as u64 {
+        return Err(format!("chunk compression name of {name_len} bytes"));
+    }
+    let compressed = u64_at(32 + name_len as usize).ok_or_else(short)?;
+    let room = body.len() as u64 - (40 + name_len);
+    if compressed > room {
+        return Err(format!(
+            "chunk says {compressed} bytes of data but holds {room}"
+        ));
+    }
+    if uncompressed > MAX_RECORD_BYTES {
+        return Err(format!(
+            "chunk says {uncompressed} bytes uncompressed, more than the limit of {}",
+            crate::files::fmt_bytes(MAX_RECORD_BYTES)
+        ));
+    }
+    Ok(uncompressed)
+}
+
+/// The records inside one chunk (the whole record: opcode, length, body), decompressed by
+/// the crate's sans-io reader with lengths capped at `limit`; all or nothing.
+fn chunk_records(record: &[u8], limit: usize) -> Result<Vec<(u8, Vec<u8>)>, String> {
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_skip_end_magic(true)
+            .with_prevalidate_chunk_crcs(true)
+            .with_record_length_limit(limit),
+    );
+    let mut input = record;
+    let mut out = Vec::new();
+    while let Some(event) = reader.next_event() {
+        match event.map_err(|e| describe_error(&e))? {
+            LinearReadEvent::ReadRequest(need) => {
+                // At the end of the input a read of 0 bytes tells the reader so: it ends, or
+                // reports the record it was inside.
+                let n = need.min(input.len());
+                reader.insert(n).copy_from_slice(&input[..n]);
+                reader.notify_read(n);
+                input = &input[n..];
+            }
+            LinearReadEvent::Record { data, opcode } => out.push((opcode, data.to_vec())),
+        }
+    }
+    Ok(out)
+}
+
+/// Reads the recording at `path` through, calling `on` for every message that can be read,
+/// in file order (see the module doc for what is checked and skipped).
+fn scan(
+    path: &Path,
+    mut on: impl FnMut(Item<'_>) -> Result<(), LogError>,
+) -> Result<Scanned, LogError> {
+    let meta = std::fs::metadata(path).map_err(|e| rerr(path, e))?;
+    if !meta.is_file() {
+        return Err(rerr(path, "not a regular file"));
+    }
+    let len = meta.len();
+    let file = std::fs::File::open(path).map_err(|e| rerr(path, e))?;
+    let mut r = BufReader::with_capacity(1 << 16, file);
+    let mut magic = [0u8; 8];
+    let got = read_up_to(&mut r, &mut magic).map_err(|e| rerr(path, e))?;
+    if got == 0 {
+        return Err(rerr(path, "not an MCAP file (the file is empty)"));
+    }
+    if got < 8 || &magic != MAGIC {
+        return Err(rerr(
+            path,
+            "not an MCAP file (it does not start with the MCAP magic bytes)",
+        ));
+    }
+    let mut out = Scanned::default();
+    let mut registry = Registry::default();
+    let mut pos: u64 = 8;
+    let mut body = Vec::new();
+    let mut footer_at = None;
+    while pos < len {
+        let left = len - pos;
+        if footer_at.is_some() {
+            // After the footer only the closing magic may follow.
+            let mut end = [0u8; 8];
+            let n = read_up_to(&mut r, &mut end).map_err(|e| rerr(path, e))?;
+            out.complete = n == 8 && &end == MAGIC && left == 8;
+            if !out.complete {
+                out.damage.skipped.push(Skipped {
+                    offset: pos,
+                    what: "the file does not end with the MCAP magic after its footer".into(),
+                });
+            }
+            break;
+        }
+        if left < 9 {
+            out.damage.cut_short = Some((pos, left));
+            break;
+        }
+        let mut head = [0u8; 9];
+        r.read_exact(&mut head).map_err(|e| rerr(path, e))?;
+        let opcode = head[0];
+        let length = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
+        let room = left - 9;
+        if length > room {
+            if length <= MAX_RECORD_BYTES.max(1 << 20) {
+                out.damage.cut_short = Some((pos, left));
+            } else {
+                out.damage.stopped = Some(Skipped {
+                    offset: pos,
+                    what: format!(
+                        "a record length of {length} bytes, beyond the end of the file ({room} bytes left)"
+                    ),
+                });
+            }
+            break;
+        }
+        let next = pos + 9 + length;
+        if length > MAX_RECORD_BYTES {
+            out.damage.skipped.push(Skipped {
+                offset: pos,
+                what: format!(
+                    "a record of {length} bytes, more than the limit of {}",
+                    crate::files::fmt_bytes(MAX_RECORD_BYTES)
+                ),
+            });
+            r.seek(SeekFrom::Start(next)).map_err(|e| rerr(path, e))?;
+            pos = next;
+            continue;
+        }
+        body.clear();
+        body.resize(length as usize, 0);
+        r.read_exact(&mut body).map_err(|e| rerr(path, e))?;
+        let skip = |out: &mut Scanned, what: String| {
+            out.damage.skipped.push(Skipped { offset: pos, what });
+        };
+        match opcode {
+            OP_CHUNK => {
+                match check_chunk(&body) {
+                    Err(what) => skip(&mut out, what),
+                    Ok(uncompressed) => {
+                        let mut record = Vec::with_capacity(9 + body.len());
+                        record.extend_from_slice(&head);
+                        record.extend_from_slice(&body);
+                        // No record inside can be longer than the chunk's content.
+                        let limit = uncompressed.max(length).min(MAX_RECORD_BYTES) as usize;
+                        match chunk_records(&record, limit) {
+                            Err(what) => skip(&mut out, format!("unreadable chunk: {what}")),
+                            Ok(records) => {
+                                // All or nothing: a chunk with one bad record is skipped whole.
+                                let mut messages = Vec::new();
+                                let mut bad = None;
+                                for (op, data) in &records {
+                                    let parsed = mcap::parse_record(*op, data)
+                                        .map_err(|e| describe_error(&e))
+                                        .and_then(|rec| registry.take(rec));
+                                    match parsed {
+                                        Ok(Some(m)) => messages.push(m),
+                                        Ok(None) => {}
+                                        Err(what) => {
+                                            bad = Some(what);
+                                            break;
+                                        }
+                                    }
+                                }
+                                match bad {
+                                    Some(what) => skip(&mut out, format!("chunk skipped: {what}")),
+                                    None => {
+                                        for m in &messages {
+                                            on(Item::Message(m))?;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            OP_FOOTER => footer_at = Some(pos),
+            OP_HEADER | OP_DATA_END => {}
+            OP_SCHEMA | OP_CHANNEL | OP_MESSAGE | OP_METADATA | OP_STATISTICS => {
+                match mcap::parse_record(opcode, &body) {
+                    Err(e) => skip(&mut out, describe_error(&e)),
+                    Ok(Record::Metadata(m)) => {
+                        out.metadata.insert(m.name, m.metadata);
+                    }
+                    Ok(Record::Statistics(s)) => out.expected_messages = Some(s.message_count),
+                    Ok(rec) => match registry.take(rec) {
+                        Ok(Some(m)) => on(Item::Message(&m))?,
+                        Ok(None) => {}
+                        Err(what) => skip(&mut out, what),
+                    },
+                }
+            }
+            _ => {} // indexes, attachments, summary offsets, unknown records: not needed
+        }
+        pos = next;
+    }
+    if footer_at.is_some() && pos >= len && !out.complete {
+        // The footer was the last record: the closing magic is missing.
+        out.damage.cut_short.get_or_insert((pos, 0));
+    }
+    Ok(out)
+}
+
+/// Reads into `buf` until it is full or the input ends; the number of bytes read.
+fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
+/// Channels, schemas, message counts, time range, metadata and damage of the recording at
+/// `path`. "Not an MCAP file" and unreadable files are errors; damage is data.
+pub fn info(path: &Path) -> Result<FileInfo, LogError> {
+    let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
     let mut range: Option<(u64, u64)> = None;
-    let stopped = for_each_message(path, |m| {
+    let scanned = scan(path, |Item::Message(m)| {
         let c = channels.entry(m.channel.id).or_insert_with(|| ChannelInfo {
             topic: m.channel.topic.clone(),
             schema: m
@@ -125,19 +501,29 @@ pub fn info(path: &Path) -> Result<FileInfo, LogError> {
         });
         Ok(())
     })?;
-    if stopped && complete {
-        return Err(rerr(path, "a damaged record inside a complete file"));
-    }
-    info.channels = channels.into_values().collect();
-    info.messages = info.channels.iter().map(|c| c.messages).sum();
-    info.time_range = range;
-    Ok(info)
+    let channels: Vec<ChannelInfo> = channels.into_values().collect();
+    Ok(FileInfo {
+        messages: channels.iter().map(|c| c.messages).sum(),
+        channels,
+        time_range: range,
+        complete: scanned.complete,
+        metadata: scanned.metadata,
+        expected_messages: scanned.expected_messages,
+        damage: scanned.damage,
+    })
+}
+
+/// What [`export_csv`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exported {
+    pub rows: usize,
+    pub damage: Damage,
 }
 
 /// Writes the messages of `topic` as CSV to `out`: a `time` column (s, the log time), then
 /// one column per number in the JSON message (`position.shoulder_pan` style names where the
-/// message lists joint names in `name`). Returns the number of rows.
-pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<usize, LogError> {
+/// message lists joint names in `name`). Returns the rows and what could not be read.
+pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<Exported, LogError> {
     let mut header: Option<Vec<String>> = None;
     let mut topics = std::collections::BTreeSet::new();
     let mut rows = 0;
@@ -148,7 +534,7 @@ pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<usize
         path: "CSV output".into(),
         message: e.to_string(),
     };
-    for_each_message(path, |m| {
+    let scanned = scan(path, |Item::Message(m)| {
         topics.insert(m.channel.topic.clone());
         if m.channel.topic != topic {
             return Ok(());
@@ -169,7 +555,7 @@ pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<usize
                 .map(String::from)
                 .collect();
         }
-        flatten(&v, "", &joint_names, &mut names, &mut cells);
+        flatten(&v, "", &joint_names, &mut names, &mut cells, 0);
         if header.is_none() {
             let mut h = vec!["time".to_string()];
             h.extend(names.iter().cloned());
@@ -193,8 +579,33 @@ pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<usize
         });
     }
     out.flush().map_err(werr)?;
-    Ok(rows)
+    Ok(Exported {
+        rows,
+        damage: scanned.damage,
+    })
 }
+
+/// [`export_csv`] into the file `output` (through a temporary file renamed into place;
+/// refused when `output` is the input, also through a link).
+pub fn export_csv_to(path: &Path, topic: &str, output: &Path) -> Result<Exported, LogError> {
+    crate::files::check_not_input(output, &[path]).map_err(|message| LogError::Refused {
+        path: output.to_path_buf(),
+        message,
+    })?;
+    let mut file = crate::files::AtomicFile::create(output).map_err(|source| LogError::Create {
+        path: output.to_path_buf(),
+        source,
+    })?;
+    let done = export_csv(path, topic, &mut file)?;
+    file.commit().map_err(|e| LogError::Write {
+        path: output.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    Ok(done)
+}
+
+/// How deep a JSON message is flattened into columns (deeper parts are left out).
+const MAX_JSON_DEPTH: usize = 32;
 
 /// The numbers of a JSON value as (column name, text), depth first; `timestamp` and the
 /// joint-name list are left out (time is the first column); top-level arrays as long as
@@ -205,7 +616,11 @@ fn flatten(
     joint_names: &[String],
     names: &mut Vec<String>,
     cells: &mut Vec<String>,
+    depth: usize,
 ) {
+    if depth > MAX_JSON_DEPTH {
+        return;
+    }
     let none: &[String] = &[];
     let jn = if prefix.is_empty() && !joint_names.is_empty() {
         Some(joint_names)
@@ -226,16 +641,16 @@ fn flatten(
                 match (x, jn) {
                     (Value::Array(a), Some(jn)) if a.len() == jn.len() => {
                         for (n, y) in jn.iter().zip(a) {
-                            flatten(y, &format!("{key}.{n}"), none, names, cells);
+                            flatten(y, &format!("{key}.{n}"), none, names, cells, depth + 1);
                         }
                     }
-                    _ => flatten(x, &key, none, names, cells),
+                    _ => flatten(x, &key, none, names, cells, depth + 1),
                 }
             }
         }
         Value::Array(a) => {
             for (i, x) in a.iter().enumerate() {
-                flatten(x, &format!("{prefix}.{i}"), none, names, cells);
+                flatten(x, &format!("{prefix}.{i}"), none, names, cells, depth + 1);
             }
         }
         Value::Number(n) => {
@@ -258,32 +673,40 @@ fn flatten(
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recovered {
     pub messages: u64,
-    /// The input was cut short (false: it was complete and is copied as it is).
+    /// The input was cut short (false: it ended with its footer).
     pub was_truncated: bool,
+    /// How many messages the input's summary says it holds, when it has one.
+    pub expected_messages: Option<u64>,
+    /// What could not be read (and so is not in the output).
+    pub damage: Damage,
 }
 
-/// Rewrites the recording `input` (complete, or cut short by a hard kill) into a complete
-/// file `output`: every message of the completed chunks and the metadata, same channels.
+/// Rewrites the recording `input` (complete, cut short by a hard kill, or damaged) into a
+/// complete file `output`: every message that can be read and the metadata, same channels.
+/// The output is written to a temporary file renamed into place, and refused when it is the
+/// input (also through a symbolic or hard link).
 pub fn recover(input: &Path, output: &Path) -> Result<Recovered, LogError> {
-    let bytes = std::fs::read(input).map_err(|e| rerr(input, e))?;
-    let was_truncated = !matches!(mcap::read::Summary::read(&bytes), Ok(Some(_)));
-    let meta = metadata(&bytes);
-    drop(bytes);
-    let file = std::fs::File::create(output).map_err(|source| LogError::Create {
+    crate::files::check_not_input(output, &[input]).map_err(|message| LogError::Refused {
+        path: output.to_path_buf(),
+        message,
+    })?;
+    // The metadata first (a first pass, so it leads the output as in the original).
+    let first = scan(input, |_| Ok(()))?;
+    let file = crate::files::AtomicFile::create(output).map_err(|source| LogError::Create {
         path: output.to_path_buf(),
         source,
     })?;
     let werr = |e: mcap::McapError| LogError::Write {
         path: output.to_path_buf(),
-        message: e.to_string(),
+        message: describe_error(&e),
     };
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_level(1)
         .profile("")
-        .create(BufWriter::new(file))
+        .create(file)
         .map_err(werr)?;
-    for (name, m) in &meta {
+    for (name, m) in &first.metadata {
         w.write_metadata(&mcap::records::Metadata {
             name: name.clone(),
             metadata: m.clone(),
@@ -291,17 +714,49 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, LogError> {
         .map_err(werr)?;
     }
     let mut messages = 0;
-    for_each_message(input, |m| {
+    let scanned = scan(input, |Item::Message(m)| {
         messages += 1;
         w.write(m).map_err(werr)
     })?;
     w.finish().map_err(werr)?;
-    w.into_inner().into_inner().map_err(|e| LogError::Write {
+    let file = w.into_inner();
+    file.commit().map_err(|e| LogError::Write {
         path: output.to_path_buf(),
-        message: e.error().to_string(),
+        message: e.to_string(),
     })?;
     Ok(Recovered {
         messages,
-        was_truncated,
+        was_truncated: !scanned.complete,
+        expected_messages: scanned.expected_messages,
+        damage: scanned.damage,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_io_cause() {
+        let io = std::io::Error::from_raw_os_error(28);
+        let e = mcap::McapError::from(io);
+        let text = describe_error(&e);
+        assert!(text.contains("No space left on device"), "{text}");
+    }
+
+    #[test]
+    fn chunk_headers_are_checked_before_use() {
+        // A chunk body claiming 2^63 compressed bytes in a 60-byte record.
+        let mut body = vec![0u8; 60];
+        body[28..32].copy_from_slice(&4u32.to_le_bytes());
+        body[32..36].copy_from_slice(b"zstd");
+        body[36..44].copy_from_slice(&(1u64 << 63).to_le_bytes());
+        assert!(check_chunk(&body).unwrap_err().contains("holds"));
+        body[36..44].copy_from_slice(&10u64.to_le_bytes());
+        body[16..24].copy_from_slice(&u64::MAX.to_le_bytes());
+        assert!(check_chunk(&body).unwrap_err().contains("uncompressed"));
+        body[16..24].copy_from_slice(&100u64.to_le_bytes());
+        assert!(check_chunk(&body).is_ok());
+        assert!(check_chunk(&body[..20]).is_err());
+    }
 }

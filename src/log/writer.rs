@@ -121,12 +121,12 @@ impl Background {
 
 fn run(mut w: McapWriter, rx: Receiver<Batch>, spare: SyncSender<Batch>) -> Result<(), String> {
     while let Ok(mut batch) = rx.recv() {
-        write_batch(&mut w, &batch).map_err(|e| e.to_string())?;
+        write_batch(&mut w, &batch).map_err(|e| super::read::describe_error(&e))?;
         batch.ops.clear();
         batch.data.clear();
         let _ = spare.try_send(batch);
     }
-    w.finish().map_err(|e| e.to_string())?;
+    w.finish().map_err(|e| super::read::describe_error(&e))?;
     w.into_inner()
         .into_inner()
         .map_err(|e| e.error().to_string())?;
