@@ -365,6 +365,22 @@ fn bench_ik(c: &mut Criterion) {
                 r
             })
         });
+        // The peer: the same solver without the forward-kinematics certificate of each
+        // solution (what `solve` cost before every answer was checked).
+        let mut i = 0;
+        group.bench_function(format!("{name}_unverified"), |b| {
+            b.iter(|| {
+                i = (i + 1) % N_TARGETS;
+                let r = solver.solve_unverified(
+                    black_box(model),
+                    black_box(&ts[i]),
+                    Expand::OnePerBranch,
+                    &mut out,
+                );
+                black_box(&out);
+                r
+            })
+        });
     }
     group.finish();
 

@@ -12,6 +12,27 @@
 //!   by SP3 / SP1.
 //!
 //! Each gives up to 2 × 2 × 2 = 8 solutions.
+//!
+//! **Every solution is checked against forward kinematics before it is returned**
+//! ([`super::IK_POSITION_TOLERANCE`], [`super::IK_ORIENTATION_TOLERANCE`]):
+//!
+//! * first the target itself: finite, and no farther from axis 1 than twice a bound on the
+//!   robot's reach plus 1 m (the sum of the distances between consecutive joint axes and the
+//!   TCP, a bound no configuration can exceed); beyond that it is unreachable at once (a
+//!   target 1e155 m away overflowed the squares of the subproblems and came back as eight
+//!   "solutions" near the origin);
+//! * the specialised 6R paths (every shipped arm) then carry a certificate made of numbers
+//!   they compute anyway, instead of a forward kinematics per solution (≈ 200 ns each, more
+//!   than the whole solve's budget for eight): the target rotation is orthonormal, the
+//!   rotors of q1, q2, q3 are unit, the one SP1 that closes the arm (q2) leaves no residual
+//!   — the arm's other equations are forward computations, so with it the wrist point
+//!   (spherical wrist) or the point on axes 5 and 6 (three parallel axes) of the solution is
+//!   the target's, to the residual — and the wrist's Euler matrix has unit first row and
+//!   column, so the Euler angles reproduce it and the solution's rotation is the target's.
+//!   A point and the rotation fix the pose. If any number fails, the general solver runs;
+//! * the general solvers (near the wrist singularity, non-orthogonal wrists) and the
+//!   planar ones check each solution with a full forward kinematics of the product of
+//!   exponentials and drop those that miss; none left is an error, never a wrong answer.
 
 use super::config::{turn_of, Config, Elbow, Shoulder, Wrist};
 use super::geometry::{intersection, ZeroGeometry};
@@ -83,6 +104,8 @@ pub struct AnalyticIk {
     pre: Precomputed,
     robot: String,
     dof: usize,
+    /// No configuration puts the TCP farther than this from `p[0]` (m).
+    reach_bound: Real,
 }
 
 impl AnalyticIk {
@@ -137,7 +160,15 @@ impl AnalyticIk {
         }
         let up = Vec3::z();
         let pre = Precomputed::of(&g, &wrist_point);
+        // Each joint turns what follows about its own axis: the distance between consecutive
+        // axis points (and from the last to the TCP) never changes.
+        let reach_bound = g.p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>()
+            + g.p
+                .last()
+                .map(|p| (g.m.translation.vector - p).norm())
+                .unwrap_or(0.0);
         Some(AnalyticIk {
+            reach_bound,
             structure,
             g,
             wrist_point,
@@ -157,13 +188,44 @@ impl AnalyticIk {
         expand: Expand,
         out: &mut Vec<IkSolution>,
     ) -> Result<(), IkError> {
+        self.solve_with(model, target, expand, out, true)
+    }
+
+    /// [`Self::solve`] as it was before every answer was checked: no range guard on the
+    /// target, no forward-kinematics certificate. Only for the benchmark that measures what
+    /// the checks cost; its answers are not guaranteed (a target 1e155 m away gets eight).
+    #[doc(hidden)]
+    pub fn solve_unverified(
+        &self,
+        model: &RobotModel,
+        target: &Pose,
+        expand: Expand,
+        out: &mut Vec<IkSolution>,
+    ) -> Result<(), IkError> {
+        self.solve_with(model, target, expand, out, false)
+    }
+
+    fn solve_with(
+        &self,
+        model: &RobotModel,
+        target: &Pose,
+        expand: Expand,
+        out: &mut Vec<IkSolution>,
+        verify: bool,
+    ) -> Result<(), IkError> {
+        if verify {
+            if let Err(e) = self.check_target(target) {
+                out.clear();
+                return Err(e);
+            }
+        }
         let mut branches = [Branch {
             q: [0.0; 6],
             shoulder: None,
             elbow: None,
             wrist: None,
         }; MAX_BRANCHES];
-        let found = match self.branches(target, &mut branches) {
+        let found = match self.branches(target, &mut branches, verify) {
             Ok(found) => found,
             Err(e) => {
                 out.clear();
@@ -203,7 +265,8 @@ impl AnalyticIk {
             elbow: None,
             wrist: None,
         }; MAX_BRANCHES];
-        let found = self.branches(target, &mut branches)?;
+        self.check_target(target)?;
+        let found = self.branches(target, &mut branches, true)?;
         let dof = self.dof;
         // (within limits, distance, joints, branch) of the best so far.
         let mut best: Option<(bool, Real, [Real; MAX_DOF], usize)> = None;
@@ -276,33 +339,116 @@ impl AnalyticIk {
             .any(|e| same_mod_2pi(&e.q[..self.dof], &b.q[..self.dof]))
     }
 
-    /// The configuration branches for `target` (before 2π expansion) into `out`.
-    fn branches(&self, target: &Pose, out: &mut [Branch; MAX_BRANCHES]) -> Result<Found, IkError> {
+    /// The target is finite and not absurdly far (see the module doc): beyond twice the
+    /// reach bound plus 1 m it is unreachable whatever the structure.
+    fn check_target(&self, target: &Pose) -> Result<(), IkError> {
+        let t = target.translation.vector;
+        let finite = t.iter().all(|x| x.is_finite())
+            && target.rotation.matrix().iter().all(|x| x.is_finite());
+        if !finite {
+            return Err(IkError::InvalidTarget {
+                robot: self.robot.clone(),
+                message: "the target pose is not finite".into(),
+            });
+        }
+        let d = robust_norm(&(t - self.g.p[0]));
+        if d > 2.0 * self.reach_bound + 1.0 {
+            return Err(IkError::BeyondReach {
+                robot: self.robot.clone(),
+                distance: d - self.reach_bound,
+                reach: self.reach_bound,
+            });
+        }
+        Ok(())
+    }
+
+    /// The configuration branches for `target` (before 2π expansion) into `out`; with
+    /// `verify`, every branch satisfies forward kinematics (see the module doc).
+    fn branches(
+        &self,
+        target: &Pose,
+        out: &mut [Branch; MAX_BRANCHES],
+        verify: bool,
+    ) -> Result<Found, IkError> {
         let general = |n| Found {
             n,
             may_repeat: true,
         };
-        match self.structure {
-            Structure::Planar2R => self.planar(target, out, false).map(general),
-            Structure::Planar3R => self.planar(target, out, true).map(general),
-            Structure::SphericalWrist => match &self.pre.fast {
-                Some(f) => match self.spherical_fast(f, target, out)? {
-                    Some(found) => Ok(found),
-                    None => self.spherical(target, out).map(general),
+        // The fast paths need an orthonormal target rotation for their certificate.
+        let fast_ok = !verify || orthonormal(&target.rotation);
+        let found = match self.structure {
+            Structure::Planar2R => general(self.planar(target, out, false)?),
+            Structure::Planar3R => general(self.planar(target, out, true)?),
+            Structure::SphericalWrist => match (&self.pre.fast, fast_ok) {
+                (Some(f), true) => match self.spherical_fast(f, target, out, verify)? {
+                    Some(found) => return Ok(found),
+                    None => general(self.spherical(target, out)?),
                 },
-                None => self.spherical(target, out).map(general),
+                _ => general(self.spherical(target, out)?),
             },
-            Structure::ThreeParallel => match &self.pre.fast {
-                Some(f) => match self.three_parallel_fast(f, target, out)? {
-                    Some(found) => Ok(found),
-                    None => self.three_parallel(target, out).map(general),
+            Structure::ThreeParallel => match (&self.pre.fast, fast_ok) {
+                (Some(f), true) => match self.three_parallel_fast(f, target, out, verify)? {
+                    Some(found) => return Ok(found),
+                    None => general(self.three_parallel(target, out)?),
                 },
-                None => self.three_parallel(target, out).map(general),
+                _ => general(self.three_parallel(target, out)?),
             },
-            Structure::General => Err(IkError::NoClosedForm {
+            Structure::General => {
+                return Err(IkError::NoClosedForm {
+                    robot: self.robot.clone(),
+                    structure: self.structure.name(),
+                })
+            }
+        };
+        if !verify {
+            return Ok(found);
+        }
+        // The general and planar solvers: a full forward kinematics of each branch.
+        let mut kept = 0;
+        let mut worst: Real = 0.0;
+        for i in 0..found.n {
+            let miss = self.fk_miss(&out[i].q[..self.dof], target);
+            if miss <= 1.0 {
+                out[kept] = out[i];
+                kept += 1;
+            } else {
+                worst = worst.max(miss);
+            }
+        }
+        if kept == 0 {
+            return Err(IkError::Unverified {
                 robot: self.robot.clone(),
-                structure: self.structure.name(),
-            }),
+                residual: worst,
+            });
+        }
+        Ok(Found { n: kept, ..found })
+    }
+
+    /// How far forward kinematics of `q` misses `target`, in units of the tolerances (≤ 1:
+    /// a solution); planar 2R arms position only. Product of exponentials on the zero
+    /// geometry: `T(q) = e^{[S1]q1} ⋯ e^{[Sn]qn} M`.
+    fn fk_miss(&self, q: &[Real], target: &Pose) -> Real {
+        let (h, p) = (&self.g.h, &self.g.p);
+        let mut rot = Rotation::identity();
+        let mut t = Vec3::zeros();
+        for ((hi, pi), qi) in h.iter().zip(p).zip(q) {
+            let ri = Rotation::from_axis_angle(&nalgebra::Unit::new_unchecked(*hi), *qi);
+            t += rot * (pi - ri * pi);
+            rot *= ri;
+        }
+        let m = &self.g.m;
+        let pos = rot * m.translation.vector + t;
+        let dp = robust_norm(&(pos - target.translation.vector)) / super::IK_POSITION_TOLERANCE;
+        if self.structure == Structure::Planar2R {
+            return if dp.is_nan() { Real::INFINITY } else { dp };
+        }
+        let r = rot * m.rotation;
+        let dr = (r.matrix() - target.rotation.matrix()).amax() / super::IK_ORIENTATION_TOLERANCE;
+        let miss = dp.max(dr);
+        if miss.is_nan() {
+            Real::INFINITY
+        } else {
+            miss
         }
     }
 
@@ -600,6 +746,7 @@ impl AnalyticIk {
         f: &Fast6R,
         target: &Pose,
         out: &mut [Branch; MAX_BRANCHES],
+        verify: bool,
     ) -> Result<Option<Found>, IkError> {
         let (h, p) = (&self.g.h, &self.g.p);
         let pre = &self.pre;
@@ -629,6 +776,12 @@ impl AnalyticIk {
             for (&t3, &q3) in r3.rotors[..r3.n].iter().zip(&r3.angles) {
                 let y = p[2] + rotate_by(&h[2], t3, &pre.w0_from_p3);
                 let t2 = sp1_rotor(&h[1], &(y - p[1]), &x_rel);
+                // The certificate: R(h2, q2)(Y − P2) = X − P2 puts the wrist centre where
+                // the target wants it (the rest is forward computation).
+                if verify && !arm_closes(&[t1, t3, t2], &rotate_by(&h[1], t2, &(y - p[1])), &x_rel)
+                {
+                    return Ok(None);
+                }
                 let q2 = t2.angle();
                 let elbow_pt = rotate_by(&h[1], t2, &pre.p3_from_p2);
                 let elbow = self.elbow_label(&h[1], &x_rel, &elbow_pt);
@@ -640,7 +793,7 @@ impl AnalyticIk {
                     t1.inv(),
                     &rotate_by(&h[1], t2, &rotate_by(&h[2], t3, &f.wrist.e1)),
                 );
-                let Some(pair) = f.wrist.solve(&v, &w, &g5, &gu) else {
+                let Some(pair) = f.wrist.solve(&v, &w, &g5, &gu, verify) else {
                     return Ok(None);
                 };
                 // The general solver's order: flip first, then no flip.
@@ -672,6 +825,7 @@ impl AnalyticIk {
         f: &Fast6R,
         target: &Pose,
         out: &mut [Branch; MAX_BRANCHES],
+        verify: bool,
     ) -> Result<Option<Found>, IkError> {
         let (h, p) = (&self.g.h, &self.g.p);
         let pre = &self.pre;
@@ -691,7 +845,7 @@ impl AnalyticIk {
             let shoulder = self.shoulder_label(&x);
             let v = rotate_by(&h[0], t1, &g6); // R(h1, −q1) R06 h6
             let w = rotate_by(&h[0], t1.inv(), &a); // R(h1, q1) a
-            let Some(pair) = f.wrist.solve(&v, &w, &g5, &gu) else {
+            let Some(pair) = f.wrist.solve(&v, &w, &g5, &gu, verify) else {
                 return Ok(None);
             };
             // The general solver's order: the q5 root φ + δ (no flip) first.
@@ -708,6 +862,11 @@ impl AnalyticIk {
                 for (&t3, &q3) in r3.rotors[..r3.n].iter().zip(&r3.angles) {
                     let arm = pre.p3_from_p2 + rotate_by(&a, t3, &pre.p4_from_p3);
                     let t2 = sp1_rotor(&a, &arm, &z);
+                    // The certificate: R(a, q2)·arm = z puts the point on axes 5 and 6
+                    // where the target wants it (the rest is forward computation).
+                    if verify && !arm_closes(&[t1, t3, t2, s.first], &rotate_by(&a, t2, &arm), &z) {
+                        return Ok(None);
+                    }
                     let q2 = t2.angle();
                     let elbow_pt = rotate_by(&a, t2, &pre.p3_from_p2);
                     if n < MAX_BRANCHES {
@@ -897,12 +1056,31 @@ impl OrthoWrist {
     /// M₃₁ = e3·v, M₁₂ = w·g, M₁₃ = w·gu, and Rx(α) Ry(b) Rx(γ) has M₁₁ = cos b,
     /// (M₂₁, M₃₁) = sin b (sin α, −cos α), (M₁₂, M₁₃) = sin b (sin γ, cos γ).
     /// `None` when sin b < [`WRIST_FAST_MIN_SIN`].
-    fn solve(&self, v: &Vec3, w: &Vec3, g: &Vec3, gu: &Vec3) -> Option<[WristSolution; 2]> {
+    ///
+    /// With `verify`, also `None` unless M's first column and first row are unit (to
+    /// [`UNIT_TOL`]): then M is a rotation as far as these entries show, and the angles
+    /// reproduce it.
+    fn solve(
+        &self,
+        v: &Vec3,
+        w: &Vec3,
+        g: &Vec3,
+        gu: &Vec3,
+        verify: bool,
+    ) -> Option<[WristSolution; 2]> {
         let (m11, m21, m31) = (self.e1.dot(v), self.e2.dot(v), self.e3.dot(v));
         let (m12, m13) = (w.dot(g), w.dot(gu));
-        let sb = (m21 * m21 + m31 * m31).sqrt();
-        if sb < WRIST_FAST_MIN_SIN {
+        let sb2 = m21 * m21 + m31 * m31;
+        let sb = sb2.sqrt();
+        if !(sb >= WRIST_FAST_MIN_SIN) {
             return None;
+        }
+        if verify {
+            let column = m11 * m11 + sb2 - 1.0;
+            let row = m11 * m11 + m12 * m12 + m13 * m13 - 1.0;
+            if !(column.abs() <= UNIT_TOL && row.abs() <= UNIT_TOL) {
+                return None;
+            }
         }
         let first = Rotor {
             c: -m31 / sb,
@@ -932,6 +1110,47 @@ impl OrthoWrist {
             },
         ])
     }
+}
+
+/// How far from 1 the squared norms of the certificate may be (rotors, the wrist matrix's
+/// first row and column, the target rotation's columns).
+const UNIT_TOL: Real = 1e-9;
+
+/// The fast paths' certificate for one arm: the rotors are unit and the SP1 that closes
+/// the arm leaves a residual within [`super::IK_POSITION_TOLERANCE`].
+#[inline]
+fn arm_closes(rotors: &[Rotor], moved: &Vec3, goal: &Vec3) -> bool {
+    let tol = super::IK_POSITION_TOLERANCE;
+    rotors
+        .iter()
+        .all(|r| (r.c * r.c + r.s * r.s - 1.0).abs() <= UNIT_TOL)
+        && (moved - goal).norm_squared() <= tol * tol
+}
+
+/// Whether `r`'s columns are orthonormal to [`UNIT_TOL`] (a `Rotation` made from a
+/// user's matrix is only checked to 1e-6).
+fn orthonormal(r: &Rotation) -> bool {
+    let m = r.matrix();
+    let (a, b, c) = (m.column(0), m.column(1), m.column(2));
+    [
+        a.dot(&a) - 1.0,
+        b.dot(&b) - 1.0,
+        c.dot(&c) - 1.0,
+        a.dot(&b),
+        a.dot(&c),
+        b.dot(&c),
+    ]
+    .iter()
+    .all(|x| x.abs() <= UNIT_TOL)
+}
+
+/// `‖v‖` without overflow for huge components (scaled by the largest).
+fn robust_norm(v: &Vec3) -> Real {
+    let m = v.amax();
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    (v / m).norm() * m
 }
 
 /// A unit vector perpendicular to unit `k`.

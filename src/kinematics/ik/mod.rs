@@ -114,6 +114,12 @@ impl Structure {
     }
 }
 
+/// How far (m) forward kinematics of a closed-form solution may miss its target's
+/// position: 1 µm. No solution that misses by more is returned.
+pub const IK_POSITION_TOLERANCE: Real = 1e-6;
+/// How far each element of the rotation matrix may miss (≈ rad): 1e-6.
+pub const IK_ORIENTATION_TOLERANCE: Real = 1e-6;
+
 /// Why an analytic IK has no solution.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IkError {
@@ -142,6 +148,12 @@ pub enum IkError {
     },
     #[error("target orientation cannot be reached by the wrist of {robot} (misses by {:.3}°)", .angle.to_degrees())]
     OrientationUnreachable { robot: String, angle: Real },
+    #[error("{robot}: {message}")]
+    InvalidTarget { robot: String, message: String },
+    /// Every candidate of the closed form missed the target (a numerical breakdown): no
+    /// wrong answer is returned.
+    #[error("{robot}: no closed-form solution reproduces the target (forward kinematics misses it by {} times the tolerance of 1 µm / 1e-6)", crate::math::fmt_real(*.residual))]
+    Unverified { robot: String, residual: Real },
     #[error("{robot} has no closed-form IK (structure {structure}); use the numeric solver")]
     NoClosedForm {
         robot: String,

@@ -192,11 +192,27 @@ pub fn ik_numeric(
     // iterations return something meaningful.
     data.best.copy_from_slice(seed);
     clamp(model, &mut data.best);
+    let finite = target.translation.vector.iter().all(|x| x.is_finite())
+        && target.rotation.matrix().iter().all(|x| x.is_finite());
+    if !finite {
+        return Ok(NumericIk {
+            joints: data.best.clone(),
+            converged: false,
+            iterations: 0,
+            attempts: 0,
+            position_error: Real::INFINITY,
+            orientation_error: Real::INFINITY,
+            reason: Some("the target pose is not finite".into()),
+        });
+    }
     let mut rng = SplitMix(opts.random_seed);
     let mut iterations = 0;
     let mut best_cost = Real::INFINITY;
     let (mut best_pos, mut best_rot) = (Real::INFINITY, Real::INFINITY);
     for attempt in 0..=opts.restarts {
+        if crate::interrupt::requested() {
+            return Err(KinematicsError::Interrupted);
+        }
         if attempt == 0 {
             data.q.copy_from_slice(seed);
         } else {
