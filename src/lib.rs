@@ -16,6 +16,7 @@
 //! | [`cli`]        | the `robosim` command line                                           |
 //! | [`files`]      | which files a script or data file may reach, size caps, safe outputs |
 //! | [`interrupt`]  | the process-wide stop request (Ctrl-C) long computations check       |
+//! | [`fuzz`]       | the in-process fuzzer of every reader and the script API (dev tool)  |
 //!
 //! Dependencies point downwards: `math` ← `geometry` ← `model` ← `kinematics` ← `script` ← `cli`;
 //! `motion` uses `math` only (plain math on time and paths); `log` sees plain data (`math`
@@ -25,6 +26,7 @@
 pub mod capture;
 pub mod controller;
 pub mod files;
+pub mod fuzz;
 pub mod geometry;
 pub mod interrupt;
 pub mod kinematics;

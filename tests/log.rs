@@ -313,10 +313,13 @@ move_joints([0.3, -1.9, 1.9, -1.57, -1.57, 0.0]);
     run_file(&script, &opts, quiet()).unwrap();
     let c = counts(&messages(&dir.path().join("part.mcap")));
     assert!(c["/joint_states"] > 10);
-    // Refused: a path instead of a bare name.
+    // Refused: a path out of the program's directory (files::resolve).
     let bad = script_in(dir.path(), "bad.rhai", "start_log(\"../x.mcap\");");
     let e = run_file(&bad, &opts, quiet()).unwrap_err();
-    assert!(e.message.contains("bare file name"), "{e}");
+    assert!(
+        e.message.contains("refused") && e.message.contains("`..` is not allowed"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -29,3 +29,7 @@ mod world;
 mod log;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
 mod repl;
+// Issue 13: one regression test per item (no input panics, hangs, escapes or loses a file).
+mod hardening;
+// A short in-process fuzzing run of every reader and the script API.
+mod fuzz;

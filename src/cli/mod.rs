@@ -38,9 +38,13 @@ pub struct ScriptArgs {
     /// Directory `load_robot("name")` reads `name.toml` from.
     #[arg(long, value_name = "DIR", default_value = "robots")]
     robots_dir: PathBuf,
-    /// Stop a script after this many Rhai operations (runaway-loop guard).
-    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations)]
+    /// Stop a script after this many Rhai operations (runaway-loop guard; at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations, value_parser = clap::value_parser!(u64).range(1..))]
     max_operations: u64,
+    /// Stop a program whose moves and waits would run the robot's clock past this many
+    /// simulated seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = robosim::script::DEFAULT_MAX_SIM_TIME, value_parser = positive_seconds)]
+    max_sim_time: f64,
     /// Scene file (TOML) with the cell's objects; every move is checked against it.
     #[arg(long, value_name = "FILE")]
     scene: Option<PathBuf>,
@@ -52,6 +56,7 @@ impl ScriptArgs {
             robot: self.robot.clone(),
             robots_dir: self.robots_dir.clone(),
             max_operations: self.max_operations,
+            max_sim_time: self.max_sim_time,
             scene: self.scene.clone(),
             ..Default::default()
         }
@@ -64,14 +69,14 @@ pub struct LogArgs {
     /// Record the run to this MCAP file (simulated time; opens in Foxglove).
     #[arg(long, value_name = "FILE")]
     log: Option<PathBuf>,
-    /// Write /joint_states and /tcp every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every)]
+    /// Write /joint_states and /tcp every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_every: u32,
-    /// Write /tf every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every)]
+    /// Write /tf every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_tf_every: u32,
-    /// Write the TCP path on /scene every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every)]
+    /// Write the TCP path on /scene every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_scene_every: u32,
 }
 
@@ -199,9 +204,9 @@ fn command() -> anyhow::Result<ExitCode> {
             let opts = robosim::script::ScriptOptions {
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
-                    joints_every: log.log_every.max(1),
-                    tf_every: log.log_tf_every.max(1),
-                    scene_every: log.log_scene_every.max(1),
+                    joints_every: log.log_every,
+                    tf_every: log.log_tf_every,
+                    scene_every: log.log_scene_every,
                 },
                 ..args.options()
             };
@@ -253,6 +258,19 @@ fn command() -> anyhow::Result<ExitCode> {
             tool,
             json,
         } => jacobian::jacobian_cmd(&robot, &joints, deg, tool, json),
+    }
+}
+
+/// A positive, finite number of seconds (`--max-sim-time`).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s}: expected a positive number of seconds"))
     }
 }
 

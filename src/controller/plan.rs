@@ -345,8 +345,16 @@ impl Controller {
         let ov = self.speeds.override_percent / 100.0;
         let fv = opts.speed.unwrap_or(self.speeds.ptp_velocity);
         let fa = opts.acceleration.unwrap_or(self.speeds.ptp_acceleration);
-        if fv > 1.0 || fa > 1.0 {
-            return Err(super::invalid(command, format!("PTP speed and acceleration are fractions of the joints' maxima in (0, 1], got {fv} and {fa}")));
+        let min = super::MIN_PTP_FRACTION;
+        if !(min..=1.0).contains(&fv) || !(min..=1.0).contains(&fa) {
+            return Err(super::invalid(
+                command,
+                format!(
+                    "PTP speed and acceleration are fractions of the joints' maxima in [{min}, 1], got {} and {}",
+                    crate::math::fmt_real(fv),
+                    crate::math::fmt_real(fa)
+                ),
+            ));
         }
         let d: Vec<Real> = goal.iter().zip(start).map(|(g, s)| g - s).collect();
         let v: Vec<Real> = self
@@ -422,6 +430,21 @@ impl Controller {
     ) -> Result<Planned, ControllerError> {
         let n = self.n();
         let ov = self.speeds.override_percent / 100.0;
+        for (what, v) in [
+            ("speed (m/s)", opts.speed),
+            ("acceleration (m/s²)", opts.acceleration),
+        ] {
+            if let Some(v) = v.filter(|v| *v < super::MIN_CARTESIAN_RATE) {
+                return Err(super::invalid(
+                    command,
+                    format!(
+                        "{what} must be at least {}, got {}",
+                        super::MIN_CARTESIAN_RATE,
+                        crate::math::fmt_real(v)
+                    ),
+                ));
+            }
+        }
         let v_lin = opts.speed.unwrap_or(self.speeds.lin_velocity) * ov;
         let a_lin = opts.acceleration.unwrap_or(self.speeds.lin_acceleration) * ov * ov;
         let (w, aw) = (

@@ -20,8 +20,13 @@ pub type MeshData = (Vec<Vec3>, Vec<[u32; 3]>);
 /// it): OBJ if the name ends in `.obj` (any case), else STL (binary or ASCII); coordinates
 /// times `scale`. The error says what is wrong (callers add their file:line:column).
 pub fn load_mesh(dir: &Path, name: &str, scale: Real) -> Result<MeshData, String> {
-    let path = crate::files::resolve(dir, name, crate::files::Access::Read)
-        .map_err(|e| format!("mesh {name:?} refused: {e}"))?;
+    let path = crate::files::resolve(dir, name, crate::files::Access::Read).map_err(|e| {
+        if e.starts_with("no file") {
+            format!("cannot read mesh {name:?}: {e}")
+        } else {
+            format!("mesh {name:?} refused: {e}")
+        }
+    })?;
     let bytes = crate::files::read_regular(&path, crate::files::MAX_MESH_FILE_BYTES)
         .map_err(|e| format!("cannot read mesh {name:?}: {e}"))?;
     let is_obj = path

@@ -327,6 +327,14 @@ fn scan(
             "not an MCAP file (it does not start with the MCAP magic bytes)",
         ));
     }
+    let ends_with_magic = len >= 16 && {
+        let mut tail = [0u8; 8];
+        r.seek(SeekFrom::Start(len - 8))
+            .map_err(|e| rerr(path, e))?;
+        let n = read_up_to(&mut r, &mut tail).map_err(|e| rerr(path, e))?;
+        r.seek(SeekFrom::Start(8)).map_err(|e| rerr(path, e))?;
+        n == 8 && &tail == MAGIC
+    };
     let mut out = Scanned::default();
     let mut registry = Registry::default();
     let mut pos: u64 = 8;
@@ -357,7 +365,11 @@ fn scan(
         let length = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
         let room = left - 9;
         if length > room {
-            if length <= MAX_RECORD_BYTES.max(1 << 20) {
+            // A recording cut short by a hard kill ends inside its last record (a chunk
+            // whose length the writer fills in when it closes it: u64::MAX until then). A
+            // file that ends with the closing magic was complete: a length past its end is
+            // damage.
+            if !ends_with_magic {
                 out.damage.cut_short = Some((pos, left));
             } else {
                 out.damage.stopped = Some(Skipped {

@@ -140,15 +140,23 @@ struct Out {
     piped: bool,
 }
 
+/// A line to standard output; a reader that hung up (`robosim repl < in | head -1`) ends
+/// the output quietly instead of panicking as `println!` would, and the session goes on.
+fn say(s: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{s}").and_then(|_| out.flush());
+}
+
 impl Out {
     fn info(&self, s: &str) {
-        println!("{s}");
+        say(s);
     }
     fn error(&self, s: &str) {
         if self.piped {
             eprintln!("{s}");
         } else {
-            println!("{s}");
+            say(s);
         }
     }
 }
@@ -453,13 +461,13 @@ fn run_terminal(repl: &mut Repl, opts: &ReplOptions) -> Result<u8, String> {
             let _ = rl.load_history(h);
         }
     }
-    println!(
+    say(&format!(
         "robosim repl: :help lists the commands, Tab completes, Ctrl-D quits{}",
         repl.session
             .robot_name()
             .map(|r| format!(" (robot {r})"))
             .unwrap_or_default()
-    );
+    ));
     loop {
         repl.refresh_names();
         match rl.readline(&repl.prompt()) {

@@ -1478,7 +1478,7 @@ mod tests {
             let rw = rot(&e1, q4) * rot(&e2, q5) * rot(&h6, q6);
             let r06 = rw; // arm rotation = identity
             let [g6, g5, gu] = wrist.targets(&(r06 * m.rotation));
-            let pair = wrist.solve(&(r06 * h6), &e1, &g5, &gu).unwrap();
+            let pair = wrist.solve(&(r06 * h6), &e1, &g5, &gu, true).unwrap();
             assert!((g6 - r06 * h6).norm() < 1e-14);
             for s in &pair {
                 let back = rot(&e1, s.first_angle) * rot(&e2, s.q5) * rot(&h6, s.q6);
@@ -1501,7 +1501,7 @@ mod tests {
         // Axis 6 along axis 4 (q5 = −β): singular, left to the general solver.
         let rw = rot(&e1, 0.3) * rot(&e2, -beta) * rot(&h6, 0.2);
         let [_, g5, gu] = wrist.targets(&(rw * m.rotation));
-        assert!(wrist.solve(&(rw * h6), &e1, &g5, &gu).is_none());
+        assert!(wrist.solve(&(rw * h6), &e1, &g5, &gu, true).is_none());
         // Not orthogonal: no specialised wrist.
         let tilted = (e2 + e1 * 0.1).normalize();
         assert!(OrthoWrist::of(&e1, &tilted, &h6, &m).is_none());
@@ -1542,12 +1542,14 @@ mod tests {
                 let (mut a, mut b) = ([blank; MAX_BRANCHES], [blank; MAX_BRANCHES]);
                 let (na, nb) = if solver.structure == Structure::ThreeParallel {
                     (
-                        solver.three_parallel_fast(fast, &target, &mut a).unwrap(),
+                        solver
+                            .three_parallel_fast(fast, &target, &mut a, true)
+                            .unwrap(),
                         solver.three_parallel(&target, &mut b).unwrap(),
                     )
                 } else {
                     (
-                        solver.spherical_fast(fast, &target, &mut a).unwrap(),
+                        solver.spherical_fast(fast, &target, &mut a, true).unwrap(),
                         solver.spherical(&target, &mut b).unwrap(),
                     )
                 };
