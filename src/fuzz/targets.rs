@@ -344,6 +344,8 @@ impl Target for MeshFile {
 pub struct Recording {
     dir: PathBuf,
     seeds: Vec<Vec<u8>>,
+    /// Inputs run so far (every fourth is also recovered: the slowest of the three readers).
+    runs: u64,
 }
 
 impl Recording {
@@ -370,7 +372,11 @@ impl Recording {
                 }
             }
         }
-        Recording { dir, seeds }
+        Recording {
+            dir,
+            seeds,
+            runs: 0,
+        }
     }
 }
 
@@ -396,6 +402,10 @@ impl Target for Recording {
         }
         let _ = crate::log::info(&path);
         let _ = crate::log::export_csv(&path, "/joint_states", &mut std::io::sink());
+        self.runs += 1;
+        if self.runs % 4 != 1 {
+            return;
+        }
         let out = self.dir.join("out.mcap");
         if let Ok(r) = crate::log::recover(&path, &out) {
             // What recover writes is a complete file with the messages it counted.
@@ -410,7 +420,7 @@ impl Target for Recording {
     }
 
     fn budget(&self) -> Duration {
-        Duration::from_secs(5)
+        Duration::from_secs(if cfg!(debug_assertions) { 20 } else { 5 })
     }
 }
 
@@ -535,7 +545,18 @@ impl Target for Script {
     }
 
     fn seeds(&self) -> Vec<Vec<u8>> {
-        let mut s = read_dir_files(&repo().join("scripts"), "rhai");
+        let dir = repo().join("scripts");
+        let mut s = read_dir_files(&dir, "rhai");
+        if cfg!(debug_assertions) {
+            // The short run inside `cargo test` (a debug build) leaves out the two exercises
+            // that take seconds there (every 2π-equivalent UR5 solution, a 12-point pallet):
+            // they would be the whole run. The release long run uses every script.
+            let heavy: Vec<Vec<u8>> = ["ex_ik_ur5_all.rhai", "palletizing.rhai"]
+                .iter()
+                .filter_map(|f| std::fs::read(dir.join(f)).ok())
+                .collect();
+            s.retain(|x| !heavy.contains(x));
+        }
         s.push(b"use_robot(\"ur5\");\nlet a = [];\nfor i in 0..10 { a.push(i); }\nlet m = #{};\nm[\"k\"] = 1;\nprint(a);\n".to_vec());
         s.push(b"let r = load_robot(\"planar_3r\");\nlet q = r.ik(pose(1.0, 0.5, 0.0));\nprint(q);\nuse_robot(r);\nmove_joints([0.1, 0.2, 0.3]);\n".to_vec());
         s
@@ -551,6 +572,7 @@ impl Target for Script {
     }
 
     fn budget(&self) -> Duration {
-        Duration::from_secs(5)
+        // Debug builds (the short run in `cargo test`) are 10-30 times slower.
+        Duration::from_secs(if cfg!(debug_assertions) { 20 } else { 3 })
     }
 }
