@@ -9,6 +9,7 @@ mod fk;
 mod ik;
 mod jacobian;
 mod joints;
+mod live;
 mod log;
 pub mod output;
 mod repl;
@@ -110,6 +111,8 @@ enum Command {
         args: ScriptArgs,
         #[command(flatten)]
         log: LogArgs,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// The teach-in REPL: jog, teach, try moves, and save the session as a program.
     Repl {
@@ -121,6 +124,8 @@ enum Command {
         /// Record the session to this MCAP file (simulated time).
         #[arg(long, value_name = "FILE")]
         log: Option<PathBuf>,
+        #[command(flatten)]
+        live: live::LiveArgs,
     },
     /// Inspect, export and repair MCAP recordings.
     Log {
@@ -200,8 +205,18 @@ pub fn run() -> anyhow::Result<ExitCode> {
 fn command() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { script, args, log } => {
+        Command::Run {
+            script,
+            args,
+            log,
+            live,
+        } => {
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
             let opts = robosim::script::ScriptOptions {
+                live,
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
                     joints_every: log.log_every,
@@ -212,13 +227,25 @@ fn command() -> anyhow::Result<ExitCode> {
             };
             run::run(&script, &opts)
         }
-        Command::Repl { args, points, log } => repl::repl(
-            robosim::script::ScriptOptions {
-                log,
-                ..args.options()
-            },
+        Command::Repl {
+            args,
             points,
-        ),
+            log,
+            live,
+        } => {
+            let live = match live::start(&live) {
+                Ok(v) => v,
+                Err(code) => return Ok(code),
+            };
+            repl::repl(
+                robosim::script::ScriptOptions {
+                    log,
+                    live,
+                    ..args.options()
+                },
+                points,
+            )
+        }
         Command::Log { command } => match command {
             LogCommand::Info { file } => log::info(&file),
             LogCommand::Export {

@@ -1,5 +1,6 @@
-//! Reading recordings back: a summary for `robosim log info`, CSV export, and recovery of a
-//! file cut short by a hard kill or damaged on disk.
+//! Reading recordings back: a summary for `robosim log info`, CSV export (decoding the
+//! protobuf messages), the messages for [`super::read_samples`], and recovery of a file cut
+//! short by a hard kill or damaged on disk.
 //!
 //! Every reader here streams the data section record by record and does not need the
 //! summary, so it works on complete, truncated and damaged files alike. Nothing in the file
@@ -26,10 +27,12 @@
 //! the destination and renamed into place ([`crate::files::AtomicFile`]); an output that is
 //! the input, also through a link, is refused before anything is written.
 
+use super::channels::{TcpState, TCP_STATE};
 use super::LogError;
+use foxglove::messages as fx;
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-use serde_json::Value;
+use prost::Message;
 use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap};
 use std::io::{BufReader, Read, Seek, SeekFrom, Write};
@@ -135,7 +138,7 @@ pub struct FileInfo {
     pub damage: Damage,
 }
 
-fn rerr(path: &Path, e: impl std::fmt::Display) -> LogError {
+pub(super) fn rerr(path: &Path, e: impl std::fmt::Display) -> LogError {
     LogError::Read {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -483,6 +486,16 @@ fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     Ok(n)
 }
 
+/// Every message that can be read, in file order, through the checks of [`scan`]; returns
+/// the file's metadata records and what could not be read.
+pub(super) fn for_each_message(
+    path: &Path,
+    mut f: impl FnMut(&mcap::Message<'static>) -> Result<(), LogError>,
+) -> Result<(BTreeMap<String, BTreeMap<String, String>>, Damage), LogError> {
+    let scanned = scan(path, |Item::Message(m)| f(m))?;
+    Ok((scanned.metadata, scanned.damage))
+}
+
 /// Channels, schemas, message counts, time range, metadata and damage of the recording at
 /// `path`. "Not an MCAP file" and unreadable files are errors; damage is data.
 pub fn info(path: &Path) -> Result<FileInfo, LogError> {
@@ -533,15 +546,25 @@ pub struct Exported {
 }
 
 /// Writes the messages of `topic` as CSV to `out`: a `time` column (s, the log time), then
-/// one column per number in the JSON message (`position.shoulder_pan` style names where the
-/// message lists joint names in `name`). Returns the rows and what could not be read.
+/// one column per field of the decoded message, numbers at full precision (the shortest text
+/// that reads back as the same `f64`):
+///
+/// * `foxglove.JointStates`: `position.NAME`, `velocity.NAME`, `acceleration.NAME` per joint
+///   (rad or m, per second, per second squared);
+/// * `robosim.TcpState`: `position.x` … `orientation.w`, `speed`, `angular_speed`,
+///   `linear_velocity.x` …, `angular_velocity.x` … (m, m/s, rad/s; world axes);
+/// * `foxglove.FrameTransforms`: `CHILD.translation.x` … `CHILD.rotation.w` per frame;
+/// * `foxglove.Log`: `level`, `name`, `file`, `line`, `message` (text quoted).
+///
+/// Columns come from the first message; later messages fill them by name (a cell a message
+/// does not have stays empty). Returns the rows and what could not be read.
 pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<Exported, LogError> {
     let mut header: Option<Vec<String>> = None;
+    let mut index: BTreeMap<String, usize> = BTreeMap::new();
     let mut topics = std::collections::BTreeSet::new();
     let mut rows = 0;
-    let mut cells = Vec::new();
-    let mut names = Vec::new();
-    let mut joint_names: Vec<String> = Vec::new();
+    let mut row: Vec<Cell> = Vec::new();
+    let mut cells: Vec<(String, Cell)> = Vec::new();
     let werr = |e: std::io::Error| LogError::Write {
         path: "CSV output".into(),
         message: e.to_string(),
@@ -551,33 +574,45 @@ pub fn export_csv(path: &Path, topic: &str, out: &mut dyn Write) -> Result<Expor
         if m.channel.topic != topic {
             return Ok(());
         }
-        let v: Value = serde_json::from_slice(&m.data).map_err(|e| {
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .map(|s| s.name.as_str())
+            .unwrap_or("");
+        cells.clear();
+        decode_cells(schema, &m.data, &mut cells).map_err(|e| {
             rerr(
                 path,
-                format!("{topic}: message is not JSON ({e}); only JSON channels export"),
+                format!(
+                    "{topic}: cannot decode a {schema} message at {} ns: {e}",
+                    m.log_time
+                ),
             )
         })?;
-        cells.clear();
-        names.clear();
-        // Joint names come in the first message after a robot is attached only.
-        if let Some(a) = v.get("name").and_then(Value::as_array) {
-            joint_names = a
-                .iter()
-                .filter_map(Value::as_str)
-                .map(String::from)
-                .collect();
-        }
-        flatten(&v, "", &joint_names, &mut names, &mut cells, 0);
         if header.is_none() {
             let mut h = vec!["time".to_string()];
-            h.extend(names.iter().cloned());
+            h.extend(cells.iter().map(|(n, _)| n.clone()));
+            index = h
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(i, n)| (n.clone(), i - 1))
+                .collect();
             writeln!(out, "{}", h.join(",")).map_err(werr)?;
             header = Some(h);
         }
+        row.clear();
+        row.resize(index.len(), Cell::Empty);
+        for (name, c) in cells.drain(..) {
+            if let Some(&i) = index.get(&name) {
+                row[i] = c;
+            }
+        }
         let mut line = format!("{:.9}", m.log_time as f64 * 1e-9);
-        for c in &cells {
+        for c in &row {
             line.push(',');
-            line.push_str(c);
+            c.write(&mut line);
         }
         writeln!(out, "{line}").map_err(werr)?;
         rows += 1;
@@ -616,69 +651,105 @@ pub fn export_csv_to(path: &Path, topic: &str, output: &Path) -> Result<Exported
     Ok(done)
 }
 
-/// How deep a JSON message is flattened into columns (deeper parts are left out).
-const MAX_JSON_DEPTH: usize = 32;
+/// One CSV cell.
+#[derive(Debug, Clone, PartialEq)]
+enum Cell {
+    Empty,
+    Number(f64),
+    Int(i64),
+    Text(String),
+}
 
-/// The numbers of a JSON value as (column name, text), depth first; `timestamp` and the
-/// joint-name list are left out (time is the first column); top-level arrays as long as
-/// `joint_names` are named after the joints.
-fn flatten(
-    v: &Value,
-    prefix: &str,
-    joint_names: &[String],
-    names: &mut Vec<String>,
-    cells: &mut Vec<String>,
-    depth: usize,
-) {
-    if depth > MAX_JSON_DEPTH {
-        return;
+impl Cell {
+    fn write(&self, out: &mut String) {
+        use std::fmt::Write as _;
+        match self {
+            Cell::Empty => {}
+            // Rust's `{}` for f64 is the shortest text that parses back to the same value;
+            // non-finite values are left empty (CSV readers disagree on spelling them).
+            Cell::Number(x) if x.is_finite() => {
+                let _ = write!(out, "{x}");
+            }
+            Cell::Number(_) => {}
+            Cell::Int(i) => {
+                let _ = write!(out, "{i}");
+            }
+            Cell::Text(t) => {
+                out.push('"');
+                out.push_str(&t.replace('"', "\"\""));
+                out.push('"');
+            }
+        }
     }
-    let none: &[String] = &[];
-    let jn = if prefix.is_empty() && !joint_names.is_empty() {
-        Some(joint_names)
-    } else {
-        None
-    };
-    match v {
-        Value::Object(map) => {
-            for (k, x) in map {
-                if prefix.is_empty() && (k == "timestamp" || k == "name") {
-                    continue;
-                }
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                match (x, jn) {
-                    (Value::Array(a), Some(jn)) if a.len() == jn.len() => {
-                        for (n, y) in jn.iter().zip(a) {
-                            flatten(y, &format!("{key}.{n}"), none, names, cells, depth + 1);
-                        }
-                    }
-                    _ => flatten(x, &key, none, names, cells, depth + 1),
+}
+
+fn vec_cells(prefix: &str, v: &Option<fx::Vector3>, cells: &mut Vec<(String, Cell)>) {
+    let v = (*v).unwrap_or_default();
+    for (k, x) in [("x", v.x), ("y", v.y), ("z", v.z)] {
+        cells.push((format!("{prefix}.{k}"), Cell::Number(x)));
+    }
+}
+
+fn quat_cells(prefix: &str, q: &Option<fx::Quaternion>, cells: &mut Vec<(String, Cell)>) {
+    let q = (*q).unwrap_or_default();
+    for (k, x) in [("x", q.x), ("y", q.y), ("z", q.z), ("w", q.w)] {
+        cells.push((format!("{prefix}.{k}"), Cell::Number(x)));
+    }
+}
+
+/// The cells of one message of schema `schema`.
+fn decode_cells(schema: &str, data: &[u8], cells: &mut Vec<(String, Cell)>) -> Result<(), String> {
+    let num = |x: Option<f64>| x.map(Cell::Number).unwrap_or(Cell::Empty);
+    match schema {
+        "foxglove.JointStates" => {
+            let m = fx::JointStates::decode(data).map_err(|e| e.to_string())?;
+            for (what, pick) in [("position", 0usize), ("velocity", 1), ("acceleration", 2)] {
+                for j in &m.joints {
+                    let v = [j.position, j.velocity, j.acceleration][pick];
+                    cells.push((format!("{what}.{}", j.name), num(v)));
                 }
             }
         }
-        Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                flatten(x, &format!("{prefix}.{i}"), none, names, cells, depth + 1);
+        TCP_STATE => {
+            let m = TcpState::decode(data).map_err(|e| e.to_string())?;
+            let pose = m.pose.unwrap_or_default();
+            vec_cells("position", &pose.position, cells);
+            quat_cells("orientation", &pose.orientation, cells);
+            cells.push(("speed".to_string(), Cell::Number(m.speed)));
+            cells.push(("angular_speed".to_string(), Cell::Number(m.angular_speed)));
+            vec_cells("linear_velocity", &m.linear_velocity, cells);
+            vec_cells("angular_velocity", &m.angular_velocity, cells);
+        }
+        "foxglove.FrameTransforms" => {
+            let m = fx::FrameTransforms::decode(data).map_err(|e| e.to_string())?;
+            for t in &m.transforms {
+                vec_cells(
+                    &format!("{}.translation", t.child_frame_id),
+                    &t.translation,
+                    cells,
+                );
+                quat_cells(
+                    &format!("{}.rotation", t.child_frame_id),
+                    &t.rotation,
+                    cells,
+                );
             }
         }
-        Value::Number(n) => {
-            names.push(prefix.to_string());
-            cells.push(n.to_string());
+        "foxglove.Log" => {
+            let m = fx::Log::decode(data).map_err(|e| e.to_string())?;
+            cells.push(("level".to_string(), Cell::Int(i64::from(m.level))));
+            cells.push(("name".to_string(), Cell::Text(m.name)));
+            cells.push(("file".to_string(), Cell::Text(m.file)));
+            cells.push(("line".to_string(), Cell::Int(i64::from(m.line))));
+            cells.push(("message".to_string(), Cell::Text(m.message)));
         }
-        Value::Bool(b) => {
-            names.push(prefix.to_string());
-            cells.push(u8::from(*b).to_string());
+        other => {
+            return Err(format!(
+                "{other} does not export as CSV (joint states, the TCP, frames and the log do)"
+            ))
         }
-        Value::Null => {
-            names.push(prefix.to_string());
-            cells.push(String::new());
-        }
-        Value::String(_) => {}
     }
+    Ok(())
 }
 
 /// What [`recover`] did.
