@@ -310,6 +310,26 @@ fn long_waits_pass_the_sim_time_limit_and_the_wall_clock_is_gone() {
             "use_robot(\"ur5\");\nset_sim_time_limit(1e9);",
             "not raise it above 3600 s",
         ),
+        // A signal wait whose timeout lies past the limit: refused before the clock runs.
+        (
+            "use_robot(\"ur5\");\ndeclare_signal(\"go\", \"di\");\nwait_in(\"go\", true, #{ timeout: 1e9 });",
+            "wait_in: a timeout of 1e9 s would pass the program's simulated-time limit of 3600 s",
+        ),
+        (
+            "use_robot(\"ur5\");\nwait_until(|| false, #{ timeout: 1e300 });",
+            "wait_until: a timeout of 1e300 s would pass",
+        ),
+        // A task that waits for ever on the cell's clock while another runs: stops at the limit.
+        (
+            "use_robot(\"ur5\");\nset_sim_time_limit(50);\ndeclare_signal(\"go\", \"di\");\nwait_in(\"go\", true, #{ timeout: 60 });",
+            "limit of 50 s",
+        ),
+        // One task waits for a signal nobody sets while another waits in a loop: no deadlock,
+        // and the cell's clock stops at the limit.
+        (
+            "add_robot(\"left\", \"ur5\", #{ base: pose(0, -0.6, 0) });\nadd_robot(\"right\", \"ur5\", #{ base: pose(0, 0.6, 0) });\nset_sim_time_limit(5);\ndeclare_signal(\"go\", \"di\");\ntask(\"left\", || { wait_in(\"go\", true); });\ntask(\"right\", || { loop { wait(1.0); } });\nrun_tasks();",
+            "at t = 5.000 s: the cell's clock reached the program's simulated-time limit of 5 s",
+        ),
         ("sleep(1);", "sleep() is not available"),
         ("sleep(0.5);", "sleep() is not available"),
         ("let t = timestamp();", "timestamp() is not available"),

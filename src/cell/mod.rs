@@ -85,6 +85,13 @@ pub enum CellError {
         zone: String,
         holder: Option<String>,
     },
+    /// The cell's clock would pass the program's simulated-time limit
+    /// ([`Cell::set_time_limit`]): a wait that nothing ends, or ends only after days.
+    #[error("at t = {time:.3} s: the cell's clock reached the program's simulated-time limit of {} s (raise it with --max-sim-time)", crate::math::fmt_real(*.limit))]
+    TimeLimit { time: Real, limit: Real },
+    /// Ctrl-C while the cell's clock ran (a long wait).
+    #[error("at t = {time:.3} s: interrupted")]
+    Interrupted { time: Real },
     #[error("{0}")]
     Invalid(String),
     #[error("{0}")]
@@ -247,6 +254,10 @@ pub struct Cell {
     fired: Vec<u32>,
     /// Check robots against each other and against carried parts every cycle.
     pub check_robots: bool,
+    /// The simulated time (s) the clock may not pass ([`Cell::set_time_limit`]).
+    time_limit: Real,
+    /// Ticks since the interrupt flag was last looked at.
+    ticks_unchecked: u32,
 }
 
 impl Default for Cell {
@@ -279,7 +290,29 @@ impl Cell {
             fired_interrupts: Vec::new(),
             fired: Vec::new(),
             check_robots: true,
+            time_limit: Real::INFINITY,
+            ticks_unchecked: 0,
         }
+    }
+
+    /// Sets the simulated time (s) the clock may not pass: a [`Cell::tick`] beyond it is a
+    /// [`CellError::TimeLimit`] (the program's `--max-sim-time`; infinite by default). It
+    /// bounds what no single command's limit does: a wait whose timeout or whose signal lies
+    /// days ahead.
+    pub fn set_time_limit(&mut self, seconds: Real) -> Result<(), CellError> {
+        if !(seconds > 0.0) {
+            return Err(CellError::Invalid(format!(
+                "the simulated-time limit must be a positive number of seconds, got {}",
+                crate::math::fmt_real(seconds)
+            )));
+        }
+        self.time_limit = seconds;
+        Ok(())
+    }
+
+    /// The simulated time (s) the clock may not pass.
+    pub fn time_limit(&self) -> Real {
+        self.time_limit
     }
 
     /// Simulated time (s).
@@ -906,6 +939,21 @@ impl Cell {
     /// Advances the cell by one cycle (see the module doc). On an error the robots involved
     /// are stopped at their last valid cycle.
     pub fn tick(&mut self) -> Result<(), CellError> {
+        if self.time + self.dt > self.time_limit * (1.0 + 1e-12) {
+            return Err(CellError::TimeLimit {
+                time: self.time,
+                limit: self.time_limit,
+            });
+        }
+        // A long wait runs here without a script operation in between: Ctrl-C is looked at
+        // every 1024 cycles (4 s of simulated time at the default cycle).
+        self.ticks_unchecked += 1;
+        if self.ticks_unchecked >= 1024 {
+            self.ticks_unchecked = 0;
+            if crate::interrupt::requested() {
+                return Err(CellError::Interrupted { time: self.time });
+            }
+        }
         self.time += self.dt;
         let time = self.time;
         // 1. Every robot's next cycle.

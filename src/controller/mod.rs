@@ -689,6 +689,18 @@ impl Controller {
 
     /// Waits `seconds` (rounded up to whole cycles) with the robot at rest.
     pub fn wait(&mut self, seconds: Real) -> Result<(), ControllerError> {
+        let n = self.wait_begin(seconds)?;
+        self.wait_cycles(0, n, n)?;
+        self.wait_end(n);
+        Ok(())
+    }
+
+    /// The first part of [`Controller::wait`]: checks `seconds` and the time limit, completes
+    /// a pending blended move, brings the robot to rest; the number of cycles to wait. A
+    /// caller that delivers the cycles as they are queued (a cell, in deferred mode) queues a
+    /// long wait in parts with [`Controller::wait_cycles`] and ends it with
+    /// [`Controller::wait_end`], so that the outbox never holds days of cycles.
+    pub fn wait_begin(&mut self, seconds: Real) -> Result<usize, ControllerError> {
         if !(seconds.is_finite() && seconds >= 0.0) {
             return Err(invalid(
                 "wait",
@@ -711,16 +723,26 @@ impl Controller {
         self.check_budget("wait", n)?;
         self.qd.iter_mut().for_each(|v| *v = 0.0);
         self.qdd.iter_mut().for_each(|v| *v = 0.0);
+        Ok(n)
+    }
+
+    /// Cycles `from .. from + k` of a wait of `n` cycles ([`Controller::wait_begin`]).
+    pub fn wait_cycles(&mut self, from: usize, k: usize, n: usize) -> Result<(), ControllerError> {
         let q = self.q.clone();
-        for k in 0..n {
+        for c in from..from + k {
             // A long wait with observers (a recording) takes a while: Ctrl-C stops it.
-            if k % 4096 == 4095 && crate::interrupt::requested() {
+            if c % 4096 == 4095 && crate::interrupt::requested() {
                 return Err(ControllerError::Interrupted { command: "wait" });
             }
             if self.emit(&q) {
-                return Err(self.stopped("wait", (k + 1) as Real / n as Real, k + 1));
+                return Err(self.stopped("wait", (c + 1) as Real / n as Real, c + 1));
             }
         }
+        Ok(())
+    }
+
+    /// The end of a wait of `n` cycles: the event that it finished.
+    pub fn wait_end(&mut self, n: usize) {
         let time = self.time;
         self.notify(&Event::MoveFinished {
             command: "wait",
@@ -728,7 +750,6 @@ impl Controller {
             duration: n as Real * self.cycle_time,
             origin: self.origin.clone(),
         });
-        Ok(())
     }
 
     // ---------------------------------------------------------------- the cell

@@ -342,7 +342,7 @@ pub(crate) fn build_engine_with_budget(
         scene: opts.scene.clone(),
     };
     let cell = bindings::register_all(&mut engine, Rc::new(files), import_dir);
-    cell.borrow_mut().max_sim_time = opts.max_sim_time;
+    cell.borrow_mut().set_max_sim_time(opts.max_sim_time);
     let journal = journal::Journal::new();
     bindings::register_teach(&mut engine, &cell, journal.clone());
     // Printed lines also go to the recording in progress, if any. Past the output limit

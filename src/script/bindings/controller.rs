@@ -62,8 +62,10 @@ pub type SharedCell = Rc<RefCell<Cell>>;
 
 impl Cell {
     pub fn new(files: Rc<RobotFiles>, program_dir: Option<PathBuf>) -> SharedCell {
+        let mut clock = crate::cell::Cell::new();
+        let _ = clock.set_time_limit(crate::script::DEFAULT_MAX_SIM_TIME);
         Rc::new(RefCell::new(Cell {
-            cell: crate::cell::Cell::new(),
+            cell: clock,
             current: None,
             main_robot: None,
             main_from_use: false,
@@ -80,6 +82,13 @@ impl Cell {
             origin: String::new(),
             max_sim_time: crate::script::DEFAULT_MAX_SIM_TIME,
         }))
+    }
+
+    /// Sets the program's simulated-time limit (s): for the cell's clock (waits of any
+    /// kind) and for every controller created from now on (moves, `wait`).
+    pub fn set_max_sim_time(&mut self, seconds: Real) {
+        self.max_sim_time = seconds;
+        let _ = self.cell.set_time_limit(seconds);
     }
 
     /// The controller of the robot the running code addresses (the main program's robot is
@@ -601,6 +610,28 @@ pub(super) fn line_of(ctx: &NativeCallContext) -> u32 {
     ctx.call_position().line().unwrap_or(0) as u32
 }
 
+/// Cycles of a wait queued at a time in deferred mode (40 s at the default cycle): a long
+/// wait is queued and delivered part by part, so the outbox never holds more.
+const WAIT_PART: usize = 10_000;
+
+/// [`Controller::wait`] on the cell's clock: the cycles are queued in parts of
+/// [`WAIT_PART`], each delivered before the next is queued; the last part and the end event
+/// are queued together, as one short wait would be (the recording is the same).
+fn wait_in_parts(c: &SharedCell, ctx: &NativeCallContext, seconds: Real) -> Fallible<()> {
+    let n = with_controller!(c, |ctl| lift(ctl.wait_begin(seconds)))?;
+    let mut done = 0;
+    while n - done > WAIT_PART {
+        with_controller!(c, |ctl| lift(ctl.wait_cycles(done, WAIT_PART, n)))?;
+        done += WAIT_PART;
+        tasks::settle(c, Some(ctx))?;
+    }
+    with_controller!(c, |ctl| {
+        lift(ctl.wait_cycles(done, n - done, n))?;
+        ctl.wait_end(n);
+        Ok(())
+    })
+}
+
 /// The script position of a native call, as the controller's plain [`Origin`].
 pub(crate) fn origin_of(ctx: &NativeCallContext) -> Origin {
     let pos = ctx.call_position();
@@ -856,9 +887,16 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
                 let task = g.robot_name()?;
                 let ctl = g.controller()?;
                 ctl.set_origin(Some(origin_of(&ctx)));
-                let r = ctl.wait(s);
-                ctl.set_origin(None);
-                lift(r)?;
+                let r = if ctl.is_deferred() {
+                    drop(g);
+                    let r = wait_in_parts(&c, &ctx, s);
+                    g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+                    r
+                } else {
+                    lift(ctl.wait(s))
+                };
+                g.controller()?.set_origin(None);
+                r?;
                 g.cell.record(
                     &task,
                     Step::Wait {
@@ -893,7 +931,10 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
                     "set_sim_time_limit({s} s): a program may lower its simulated-time limit, not raise it above {max} s (robosim run --max-sim-time)"
                 )));
             }
-            with_controller!(c, |ctl| lift(ctl.set_time_limit(s)))
+            with_controller!(c, |ctl| lift(ctl.set_time_limit(s)))?;
+            // The cell's clock (signal waits, tasks) stops there too.
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            lift(g.cell.set_time_limit(s))
         },
     );
     let c = cell.clone();

@@ -133,7 +133,7 @@ fn wait_in(
     }
     let deadline = {
         let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
-        o.timeout.map(|t| g.cell.time() + t)
+        deadline_of(&g.cell, o.timeout, "wait_in")?
     };
     let (ended, waited) = tasks::block(
         c,
@@ -186,7 +186,7 @@ fn wait_until(c: &SharedCell, ctx: &NativeCallContext, f: &FnPtr, m: &Map) -> Fa
     }
     let deadline = {
         let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
-        o.timeout.map(|t| g.cell.time() + t)
+        deadline_of(&g.cell, o.timeout, "wait_until")?
     };
     let (ended, waited) = tasks::block(c, Some(ctx), Wait::Condition { deadline }, line, Some(f))?;
     let timed_out = ended == Ended::TimedOut;
@@ -206,6 +206,27 @@ fn wait_until(c: &SharedCell, ctx: &NativeCallContext, f: &FnPtr, m: &Map) -> Fa
         )));
     }
     Ok(!timed_out)
+}
+
+/// The clock time a wait with `timeout` ends at, if it has one; an error when it lies past
+/// the program's simulated-time limit (the wait would only end there with that error).
+fn deadline_of(
+    cell: &crate::cell::Cell,
+    timeout: Option<Real>,
+    what: &str,
+) -> Fallible<Option<Real>> {
+    let Some(t) = timeout else {
+        return Ok(None);
+    };
+    let (now, limit) = (cell.time(), cell.time_limit());
+    if now + t > limit * (1.0 + 1e-12) {
+        return Err(fail(format!(
+            "{what}: a timeout of {} s would pass the program's simulated-time limit of {} s (the clock is at {now:.3} s); raise it with --max-sim-time",
+            crate::math::fmt_real(t),
+            crate::math::fmt_real(limit)
+        )));
+    }
+    Ok(Some(now + t))
 }
 
 /// A robot's model, base, tool and start joints from a script map or a cell file.
@@ -741,7 +762,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             if !free {
                 end_blend(&c)?;
             }
-            let deadline = o.timeout.map(|t| c.borrow().cell.time() + t);
+            let deadline = deadline_of(&c.borrow().cell, o.timeout, "enter_zone")?;
             let (ended, waited) = tasks::block(
                 &c,
                 Some(&ctx),
