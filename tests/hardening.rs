@@ -558,6 +558,7 @@ fn script_files_cannot_escape_the_program_directory_through_links() {
     let secret = write(dir.path(), "secret.toml", "SECRET CONTENT\n");
     symlink(&secret, prog.join("out.toml")).unwrap();
     symlink(dir.path().join("nothing.mcap"), prog.join("dangling.mcap")).unwrap();
+    symlink(&secret, prog.join("cell.svg")).unwrap();
     let points = std::fs::read_to_string(repo_path("scripts/pick_place.points.toml")).unwrap();
     let outside_points = write(dir.path(), "outside.points.toml", &points);
     symlink(&outside_points, prog.join("in.points.toml")).unwrap();
@@ -565,6 +566,7 @@ fn script_files_cannot_escape_the_program_directory_through_links() {
         ("save_points(\"out.toml\");", "symbolic link"),
         ("start_log(\"dangling.mcap\");", "symbolic link"),
         ("load_points(\"in.points.toml\");", "outside"),
+        ("draw(\"cell.svg\");", "symbolic link"),
         ("save_points(\"../x.toml\");", "`..` is not allowed"),
         (
             "save_points(\"/tmp/x.toml\");",

@@ -7,6 +7,8 @@ mod util;
 mod cli;
 // Every script under scripts/ runs and passes.
 mod scripts;
+// `check` at scale: parallel jobs, shards, JUnit/JSONL reports, timeouts, manifests.
+mod check_batch;
 // FK, rotations, slerp and transforms against the independent reference data.
 mod reference;
 // Property tests: matrix ↔ quaternion ↔ axis-angle ↔ every Euler sequence, poses.
@@ -40,3 +42,5 @@ mod repl;
 mod hardening;
 // A short in-process fuzzing run of every reader and the script API.
 mod fuzz;
+// Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
+mod picture;

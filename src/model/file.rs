@@ -527,6 +527,7 @@ impl Ctx<'_> {
             configurations,
             ik,
             path: None,
+            compiled: Default::default(),
         })
     }
 

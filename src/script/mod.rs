@@ -30,6 +30,7 @@ use rhai::{Dynamic, Engine, Scope};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// Set (by the command line's Ctrl-C handler) to stop the running script: the engine ends it
 /// with "script stopped: interrupted" at its next operation, long native calls (a move, a
@@ -60,6 +61,29 @@ pub const MAX_OUTPUT_BYTES: usize = 16 << 20;
 /// Deepest nesting of arrays and maps that printing, `to_string`, `==` and `!=` accept.
 pub const MAX_VALUE_NESTING: usize = 64;
 
+/// A value a script gets as a constant before it starts (`robosim check --manifest`).
+#[derive(Debug, Clone)]
+pub enum Constant {
+    Int(i64),
+    Float(f64),
+    Bool(bool),
+    Text(String),
+}
+
+impl PartialEq for Constant {
+    fn eq(&self, other: &Constant) -> bool {
+        match (self, other) {
+            (Constant::Int(a), Constant::Int(b)) => a == b,
+            (Constant::Float(a), Constant::Float(b)) => a.to_bits() == b.to_bits(),
+            (Constant::Bool(a), Constant::Bool(b)) => a == b,
+            (Constant::Text(a), Constant::Text(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
+impl Eq for Constant {}
+
 /// How a script runs: where robots come from and how long it may run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScriptOptions {
@@ -78,6 +102,11 @@ pub struct ScriptOptions {
     pub log: Option<PathBuf>,
     /// Recording rates, for `log`, `start_log()` and the live view.
     pub log_rate: RecordRate,
+    /// Wall-clock limit of one run, on top of the operation limit: past it the script stops
+    /// at its next operation with "script stopped: timeout after S s".
+    pub timeout: Option<Duration>,
+    /// Constants in the script's top-level scope before it starts (name, value).
+    pub constants: Vec<(String, Constant)>,
     /// Stream the run to this live view (`--live`), paced in wall-clock time.
     pub live: Option<crate::record::LiveView>,
 }
@@ -92,6 +121,8 @@ impl Default for ScriptOptions {
             scene: None,
             log: None,
             log_rate: RecordRate::default(),
+            timeout: None,
+            constants: Vec::new(),
             live: None,
         }
     }
@@ -238,6 +269,15 @@ fn run(
         .map_err(|e| error::from_parse(&e, origin))
         .and_then(|mut ast| {
             ast.set_source(origin);
+            if !opts.constants.is_empty() {
+                // Declared as top-level `const`s in a separate prelude (so the script's
+                // own line numbers stay), they are also `global::NAME` inside functions.
+                let prelude = engine
+                    .compile(constants_prelude(&opts.constants))
+                    .map_err(|e| error::from_parse(&e, "(constants)"))?;
+                ast = prelude.merge(&ast);
+                ast.set_source(origin);
+            }
             let mut scope = Scope::new();
             engine
                 .run_ast_with_scope(&mut scope, &ast)
@@ -265,6 +305,45 @@ fn run(
             Err(e)
         }
     }
+}
+
+/// Rhai source declaring `constants` (`const speed = 0.25;` ...). Names are identifiers
+/// (the caller checks); floats print in Rust's shortest round-trip form, which Rhai reads
+/// back exactly.
+fn constants_prelude(constants: &[(String, Constant)]) -> String {
+    let mut src = String::new();
+    for (name, value) in constants {
+        let literal = match value {
+            Constant::Int(i) => i.to_string(),
+            Constant::Float(x) => {
+                let t = format!("{x:?}");
+                if t.contains(['.', 'e', 'E']) {
+                    t
+                } else {
+                    format!("{t}.0")
+                }
+            }
+            Constant::Bool(b) => b.to_string(),
+            Constant::Text(t) => {
+                let mut q = String::from("\"");
+                for c in t.chars() {
+                    match c {
+                        '"' => q.push_str("\\\""),
+                        '\\' => q.push_str("\\\\"),
+                        '\n' => q.push_str("\\n"),
+                        '\r' => q.push_str("\\r"),
+                        '\t' => q.push_str("\\t"),
+                        c if (c as u32) < 0x20 => q.push_str(&format!("\\x{:02x}", c as u32)),
+                        c => q.push(c),
+                    }
+                }
+                q.push('"');
+                q
+            }
+        };
+        src.push_str(&format!("const {name} = {literal};\n"));
+    }
+    src
 }
 
 /// The teach-in commands and their one-line descriptions (for the REPL's `:help`).
@@ -315,13 +394,20 @@ pub(crate) fn build_engine_with_budget(
         .set_max_modules(MAX_MODULES);
     let budget = Rc::new(OutputBudget::default());
     let b = budget.clone();
-    engine.on_progress(move |_| {
+    let deadline = opts.timeout.map(|t| (Instant::now() + t, t));
+    engine.on_progress(move |ops| {
         if interrupt_flag().load(Ordering::Relaxed) {
-            Some(Dynamic::from(STOP_INTERRUPTED))
-        } else if b.exceeded() {
-            Some(Dynamic::from(STOP_OUTPUT))
-        } else {
-            None
+            return Some(Dynamic::from(STOP_INTERRUPTED));
+        }
+        if b.exceeded() {
+            return Some(Dynamic::from(STOP_OUTPUT));
+        }
+        // The clock is read every 1024 operations (a few microseconds apart).
+        match deadline {
+            Some((at, t)) if ops % 1024 == 0 && Instant::now() >= at => Some(Dynamic::from(
+                format!("timeout after {} s", t.as_secs_f64()),
+            )),
+            _ => None,
         }
     });
     // Rhai checks the map size limit when a map is built or returned, but not when

@@ -12,6 +12,7 @@ mod frames;
 mod ik;
 mod io;
 mod math;
+mod picture;
 mod robot;
 pub(crate) mod tasks;
 pub(crate) mod teach;
@@ -58,7 +59,7 @@ pub fn register_all(
     math::register(engine);
     frames::register(engine);
     robot::register(engine, files.clone());
-    let cell = controller::Cell::new(files, program_dir);
+    let cell = controller::Cell::new(files, program_dir.clone());
     controller::register(engine, cell.clone());
     world::register(engine, cell.clone());
     io::register(engine, cell.clone());
@@ -66,6 +67,7 @@ pub fn register_all(
     assert::register(engine);
     display::register(engine);
     register_no_wall_clock(engine);
+    picture::register(engine, cell.clone(), program_dir);
     cell
 }
 
