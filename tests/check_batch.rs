@@ -199,7 +199,7 @@ fn junit_reports_failures_and_scripts_that_did_not_finish() {
             "--timeout",
             "0.5",
             "--max-operations",
-            "0",
+            "1000000000000",
         ],
     );
     assert_eq!(o.status.code(), Some(1));
@@ -229,12 +229,13 @@ fn junit_reports_failures_and_scripts_that_did_not_finish() {
 #[test]
 fn a_script_that_hangs_inside_one_call_is_stopped_and_the_others_finish() {
     let d = tempfile::tempdir().unwrap();
-    // A wait of 30 000 years at the finest cycle: one native call that does not return in
-    // any useful time (the engine cannot poll its deadline inside it).
+    // A wait of 11 days at the finest cycle, allowed by a raised simulated-time limit: one
+    // native call of 10^10 cycles that does not return in any useful time (the engine cannot
+    // poll its deadline inside it).
     write(
         d.path(),
         "a_hang.rhai",
-        "use_robot(\"ur5\");\nset_cycle(0.0001);\nwait(1e12);\n",
+        "use_robot(\"ur5\");\nset_cycle(0.0001);\nwait(1e6);\n",
     );
     // A Rhai loop: stopped by the engine at its deadline.
     write(d.path(), "b_loop.rhai", "loop { }\n");
@@ -250,8 +251,10 @@ fn a_script_that_hangs_inside_one_call_is_stopped_and_the_others_finish() {
             "2",
             "--timeout",
             "1",
+            "--max-sim-time",
+            "1e9",
             "--max-operations",
-            "0",
+            "1000000000000",
         ],
     );
     let took = start.elapsed();

@@ -385,7 +385,9 @@ fn ctrl_c_stops_a_long_wait_inside_the_call() {
     let o = child.wait_with_output().unwrap();
     let waited = sent.elapsed();
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("wait: interrupted"), "{}", stderr(&o));
+    // Stopped by the wait or by the cell's clock under it, at the wait's line.
+    assert!(stderr(&o).contains(": interrupted"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("w.rhai:2:1"), "{}", stderr(&o));
     // Stopped at once (the wait itself would have taken minutes), and the file is complete.
     assert!(waited < Duration::from_secs(30), "{waited:?}");
     let info = robosim::log::info(&log).unwrap();

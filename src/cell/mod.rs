@@ -300,7 +300,7 @@ impl Cell {
     /// bounds what no single command's limit does: a wait whose timeout or whose signal lies
     /// days ahead.
     pub fn set_time_limit(&mut self, seconds: Real) -> Result<(), CellError> {
-        if !(seconds > 0.0) {
+        if seconds.is_nan() || seconds <= 0.0 {
             return Err(CellError::Invalid(format!(
                 "the simulated-time limit must be a positive number of seconds, got {}",
                 crate::math::fmt_real(seconds)

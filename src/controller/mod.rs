@@ -415,7 +415,7 @@ impl Controller {
     /// pass: one that would is an error before it starts, and the robot stays where it is.
     /// Unlimited ([`Real::INFINITY`]) unless set; the script layer sets the program's limit.
     pub fn set_time_limit(&mut self, seconds: Real) -> Result<(), ControllerError> {
-        if !(seconds > 0.0) {
+        if seconds.is_nan() || seconds <= 0.0 {
             return Err(invalid(
                 "time limit",
                 format!(
@@ -540,7 +540,7 @@ impl Controller {
             ("PTP velocity fraction", s.ptp_velocity),
             ("PTP acceleration fraction", s.ptp_acceleration),
         ] {
-            if !(v >= MIN_PTP_FRACTION && v <= 1.0) {
+            if !(MIN_PTP_FRACTION..=1.0).contains(&v) {
                 return Err(invalid(
                     cmd,
                     format!(

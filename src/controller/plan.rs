@@ -454,7 +454,7 @@ impl Controller {
         }
         let span = t.max(least.unwrap_or(0.0));
         let exact = (span / self.cycle_time - 1e-9).ceil().max(1.0);
-        if !(exact <= super::MAX_MOVE_CYCLES as Real) {
+        if exact.is_nan() || exact > super::MAX_MOVE_CYCLES as Real {
             return Err(super::invalid(
                 command,
                 format!(

@@ -169,14 +169,11 @@ pub struct Mutator<'a> {
     pub words: &'a [&'a str],
 }
 
+/// Byte ranges `(start, end)` of tokens of one kind.
+type Spans = Vec<(usize, usize)>;
+
 /// Byte ranges of the tokens in a text: numbers, quoted strings, words.
-fn tokens(
-    text: &[u8],
-) -> (
-    Vec<(usize, usize)>,
-    Vec<(usize, usize)>,
-    Vec<(usize, usize)>,
-) {
+fn tokens(text: &[u8]) -> (Spans, Spans, Spans) {
     let (mut nums, mut strs, mut words) = (Vec::new(), Vec::new(), Vec::new());
     let mut i = 0;
     while i < text.len() {
@@ -196,7 +193,7 @@ fn tokens(
             let mut j = i + 1;
             while j < text.len()
                 && (text[j].is_ascii_alphanumeric() || b".+-_".contains(&text[j]))
-                && !(text[j] == b'-' && !matches!(text[j - 1], b'e' | b'E'))
+                && (text[j] != b'-' || matches!(text[j - 1], b'e' | b'E'))
             {
                 j += 1;
             }
@@ -257,7 +254,7 @@ impl Mutator<'_> {
         }
         let (nums, strs, words) = tokens(input);
         match rng.below(14) {
-            0 | 1 | 2 if !nums.is_empty() => {
+            0..=2 if !nums.is_empty() => {
                 let t = *rng.pick(&nums);
                 let with = if rng.chance(4) {
                     format!("{}", rng.next_u64() as i64 as f64 * 1e-3)

@@ -249,6 +249,6 @@ mod tests {
         let far = crate::math::translation(2e6, 0.0, 0.0);
         assert!(check_pose(&far, "object")
             .unwrap_err()
-            .contains("object x 2e6 m"));
+            .contains("object x 2000000 m is not a finite number within ±1000000 m"));
     }
 }

@@ -486,12 +486,15 @@ fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     Ok(n)
 }
 
+/// The metadata records of a file: record name → key → value.
+type Metadata = BTreeMap<String, BTreeMap<String, String>>;
+
 /// Every message that can be read, in file order, through the checks of [`scan`]; returns
 /// the file's metadata records and what could not be read.
 pub(super) fn for_each_message(
     path: &Path,
     mut f: impl FnMut(&mcap::Message<'static>) -> Result<(), LogError>,
-) -> Result<(BTreeMap<String, BTreeMap<String, String>>, Damage), LogError> {
+) -> Result<(Metadata, Damage), LogError> {
     let scanned = scan(path, |Item::Message(m)| f(m))?;
     Ok((scanned.metadata, scanned.damage))
 }

@@ -1072,7 +1072,7 @@ impl OrthoWrist {
         let (m12, m13) = (w.dot(g), w.dot(gu));
         let sb2 = m21 * m21 + m31 * m31;
         let sb = sb2.sqrt();
-        if !(sb >= WRIST_FAST_MIN_SIN) {
+        if sb.is_nan() || sb < WRIST_FAST_MIN_SIN {
             return None;
         }
         if verify {

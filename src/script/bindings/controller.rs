@@ -618,14 +618,25 @@ const WAIT_PART: usize = 10_000;
 /// [`WAIT_PART`], each delivered before the next is queued; the last part and the end event
 /// are queued together, as one short wait would be (the recording is the same).
 fn wait_in_parts(c: &SharedCell, ctx: &NativeCallContext, seconds: Real) -> Fallible<()> {
-    let n = with_controller!(c, |ctl| lift(ctl.wait_begin(seconds)))?;
+    // The cell's clock runs with the call's context after each part, so interrupt handlers
+    // and path triggers see the wait's line (as after a short wait).
+    let on = |f: &mut dyn FnMut(&mut Controller) -> Fallible<()>| -> Fallible<()> {
+        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+        f(g.controller()?)
+    };
+    let mut n = 0;
+    on(&mut |ctl| {
+        n = lift(ctl.wait_begin(seconds))?;
+        Ok(())
+    })?;
+    tasks::settle(c, Some(ctx))?;
     let mut done = 0;
     while n - done > WAIT_PART {
-        with_controller!(c, |ctl| lift(ctl.wait_cycles(done, WAIT_PART, n)))?;
+        on(&mut |ctl| lift(ctl.wait_cycles(done, WAIT_PART, n)))?;
         done += WAIT_PART;
         tasks::settle(c, Some(ctx))?;
     }
-    with_controller!(c, |ctl| {
+    on(&mut |ctl| {
         lift(ctl.wait_cycles(done, n - done, n))?;
         ctl.wait_end(n);
         Ok(())
