@@ -17,6 +17,9 @@
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
 //! | [`repl`]       | `robosim repl`, the teach-in REPL (the only layer naming rustyline)  |
 //! | [`cli`]        | the `robosim` command line                                           |
+//! | [`files`]      | which files a script or data file may reach, size caps, safe outputs |
+//! | [`interrupt`]  | the process-wide stop request (Ctrl-C) long computations check       |
+//! | [`fuzz`]       | the in-process fuzzer of every reader and the script API (dev tool)  |
 //!
 //! Dependencies point downwards: `math` ← `geometry` ← `model` ← `kinematics` ← `script` ← `cli`;
 //! `cell` owns controllers and sits between `controller` (which knows one robot) and `script`;
@@ -27,7 +30,10 @@
 pub mod cell;
 pub mod controller;
 pub mod depict;
+pub mod files;
+pub mod fuzz;
 pub mod geometry;
+pub mod interrupt;
 pub mod kinematics;
 pub mod log;
 pub mod math;

@@ -43,5 +43,9 @@ mod repl;
 mod first_hour;
 // The Robotics Toolbox's trajectory functions and the controller's exact recorded rates.
 mod traj;
+// Issue 13: one regression test per item (no input panics, hangs, escapes or loses a file).
+mod hardening;
+// A short in-process fuzzing run of every reader and the script API.
+mod fuzz;
 // Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
 mod picture;

@@ -358,9 +358,11 @@ fn write_out(text: &str) {
     if text.is_empty() {
         return;
     }
-    let mut out = std::io::stdout().lock();
-    let _ = out.write_all(text.as_bytes());
-    let _ = out.flush();
+    // Ends quietly on a closed pipe; another write error is reported when the command ends.
+    let mut out = super::output::stdout();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        super::output::note(e);
+    }
 }
 
 fn text_block(job: &Job, o: &Outcome) -> String {

@@ -61,6 +61,6 @@ pub fn draw(a: &DrawArgs<'_>) -> anyhow::Result<ExitCode> {
         },
     );
     save(&canvas, &out)?;
-    println!("wrote {}", out.display());
+    super::output::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -14,6 +14,7 @@ mod joints;
 mod live;
 mod log;
 mod manifest;
+pub mod output;
 mod plot;
 mod repl;
 mod run;
@@ -46,9 +47,13 @@ pub struct ScriptArgs {
     /// else the robots directory of the source robosim was built from].
     #[arg(long, value_name = "DIR")]
     robots_dir: Option<PathBuf>,
-    /// Stop a script after this many Rhai operations (runaway-loop guard).
-    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations)]
+    /// Stop a script after this many Rhai operations (runaway-loop guard; at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations, value_parser = clap::value_parser!(u64).range(1..))]
     max_operations: u64,
+    /// Stop a program whose moves and waits would run the robot's clock past this many
+    /// simulated seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = robosim::script::DEFAULT_MAX_SIM_TIME, value_parser = positive_seconds)]
+    max_sim_time: f64,
     /// Scene file (TOML) with the cell's objects; every move is checked against it.
     #[arg(long, value_name = "FILE")]
     scene: Option<PathBuf>,
@@ -70,6 +75,7 @@ impl ScriptArgs {
             robot,
             robots_dir,
             max_operations: self.max_operations,
+            max_sim_time: self.max_sim_time,
             scene: self.scene.clone(),
             ..Default::default()
         })
@@ -82,14 +88,14 @@ pub struct LogArgs {
     /// Record the run to this MCAP file (simulated time; opens in Foxglove).
     #[arg(long, value_name = "FILE")]
     log: Option<PathBuf>,
-    /// Write /joint_states and /tcp every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every)]
+    /// Write /joint_states and /tcp every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_every: u32,
-    /// Write /tf every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every)]
+    /// Write /tf every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_tf_every: u32,
-    /// Write the TCP path on /scene every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every)]
+    /// Write the TCP path on /scene every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_scene_every: u32,
 }
 
@@ -288,8 +294,17 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-/// Parses the arguments and runs the command.
+/// Parses the arguments and runs the command; a failed write to standard output (other
+/// than a reader hanging up) is reported at the end.
 pub fn run() -> anyhow::Result<ExitCode> {
+    let code = command()?;
+    if let Some(e) = output::finish() {
+        anyhow::bail!("cannot write to standard output: {e}");
+    }
+    Ok(code)
+}
+
+fn command() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run {
@@ -306,9 +321,9 @@ pub fn run() -> anyhow::Result<ExitCode> {
                 live,
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
-                    joints_every: log.log_every.max(1),
-                    tf_every: log.log_tf_every.max(1),
-                    scene_every: log.log_scene_every.max(1),
+                    joints_every: log.log_every,
+                    tf_every: log.log_tf_every,
+                    scene_every: log.log_scene_every,
                 },
                 ..args.options()?
             };
@@ -407,6 +422,19 @@ pub fn run() -> anyhow::Result<ExitCode> {
             cells,
             output,
         } => workspace::workspace_cmd(&robot, plane.as_deref(), cells, output.as_deref()),
+    }
+}
+
+/// A positive, finite number of seconds (`--max-sim-time`).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s}: expected a positive number of seconds"))
     }
 }
 

@@ -134,6 +134,6 @@ pub fn plot(
         })?;
     let canvas = kind.plot(&t)?;
     save(&canvas, &out)?;
-    println!("wrote {}", out.display());
+    super::output::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -69,7 +69,7 @@ pub fn workspace_cmd(
     let canvas = draw_workspace(&map)?;
     save(&canvas, &out)?;
     let count = |c: u8| map.cells.iter().filter(|v| **v >= c).count();
-    println!(
+    super::output::outln!(
         "wrote {} ({} cells reachable, {} of them dexterous)",
         out.display(),
         count(REACHABLE),

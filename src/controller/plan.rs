@@ -427,8 +427,16 @@ impl Controller {
         let ov = self.speeds.override_percent / 100.0;
         let fv = opts.speed.unwrap_or(self.speeds.ptp_velocity);
         let fa = opts.acceleration.unwrap_or(self.speeds.ptp_acceleration);
-        if fv > 1.0 || fa > 1.0 {
-            return Err(super::invalid(command, format!("PTP speed and acceleration are fractions of the joints' maxima in (0, 1], got {fv} and {fa}")));
+        let min = super::MIN_PTP_FRACTION;
+        if !(min..=1.0).contains(&fv) || !(min..=1.0).contains(&fa) {
+            return Err(super::invalid(
+                command,
+                format!(
+                    "PTP speed and acceleration are fractions of the joints' maxima in [{min}, 1], got {} and {}",
+                    crate::math::fmt_real(fv),
+                    crate::math::fmt_real(fa)
+                ),
+            ));
         }
         let d: Vec<Real> = goal.iter().zip(start).map(|(g, s)| g - s).collect();
         let v: Vec<Real> = self
@@ -445,7 +453,7 @@ impl Controller {
             .collect();
         let profile = synchronized(&d, &v, &a, self.kind(opts))
             .map_err(|source| ControllerError::Motion { command, source })?;
-        let (cycles, stretch) = self.cycles_for(profile.duration(), opts.duration);
+        let (cycles, stretch) = self.cycles_for(command, profile.duration(), opts.duration)?;
         let mut samples = Vec::with_capacity(cycles * n);
         let mut rates = Rates {
             qd: Vec::with_capacity(cycles * n),
@@ -489,14 +497,34 @@ impl Controller {
     }
 
     /// Cycles for a profile of duration `t` (stretched to at least `least` s), and the time
-    /// stretch that ends it on a cycle.
-    fn cycles_for(&self, t: Real, least: Option<Real>) -> (usize, Real) {
+    /// stretch that ends it on a cycle; an error beyond [`super::MAX_MOVE_CYCLES`] (checked
+    /// before anything is allocated).
+    fn cycles_for(
+        &self,
+        command: &'static str,
+        t: Real,
+        least: Option<Real>,
+    ) -> Result<(usize, Real), ControllerError> {
         if t <= 0.0 {
-            return (0, 1.0);
+            return Ok((0, 1.0));
         }
         let span = t.max(least.unwrap_or(0.0));
-        let cycles = (span / self.cycle_time - 1e-9).ceil().max(1.0) as usize;
-        (cycles, t / (cycles as Real * self.cycle_time))
+        let exact = (span / self.cycle_time - 1e-9).ceil().max(1.0);
+        if exact.is_nan() || exact > super::MAX_MOVE_CYCLES as Real {
+            return Err(super::invalid(
+                command,
+                format!(
+                    "the move would take {} s ({} cycles of {} ms); one move may take at most {} cycles ({} s at this cycle): raise the speed",
+                    crate::math::fmt_fixed(span, 3),
+                    crate::math::fmt_real(exact),
+                    self.cycle_time * 1e3,
+                    super::MAX_MOVE_CYCLES,
+                    crate::math::fmt_real(super::MAX_MOVE_CYCLES as Real * self.cycle_time)
+                ),
+            ));
+        }
+        let cycles = exact as usize;
+        Ok((cycles, t / (cycles as Real * self.cycle_time)))
     }
 
     fn plan_cartesian(
@@ -509,6 +537,21 @@ impl Controller {
     ) -> Result<Planned, ControllerError> {
         let n = self.n();
         let ov = self.speeds.override_percent / 100.0;
+        for (what, v) in [
+            ("speed (m/s)", opts.speed),
+            ("acceleration (m/s²)", opts.acceleration),
+        ] {
+            if let Some(v) = v.filter(|v| *v < super::MIN_CARTESIAN_RATE) {
+                return Err(super::invalid(
+                    command,
+                    format!(
+                        "{what} must be at least {}, got {}",
+                        super::MIN_CARTESIAN_RATE,
+                        crate::math::fmt_real(v)
+                    ),
+                ));
+            }
+        }
         let v_lin = opts.speed.unwrap_or(self.speeds.lin_velocity) * ov;
         let a_lin = opts.acceleration.unwrap_or(self.speeds.lin_acceleration) * ov * ov;
         let (w, aw) = (
@@ -546,7 +589,7 @@ impl Controller {
             Some(Profile::time_optimal(self.kind(opts), 1.0, vs, a_s).map_err(motion)?)
         };
         let duration = profile.map(|p| p.duration()).unwrap_or(0.0);
-        let (cycles, stretch) = self.cycles_for(duration, opts.duration);
+        let (cycles, stretch) = self.cycles_for(command, duration, opts.duration)?;
         let mut samples = Vec::with_capacity(cycles * n);
         let mut prev = start.to_vec();
         let mut prev2 = start.to_vec();
@@ -554,6 +597,10 @@ impl Controller {
         let mut failure = None;
         let dt = self.cycle_time;
         for c in 1..=cycles {
+            if c % 1024 == 0 && crate::interrupt::requested() {
+                failure = Some(ControllerError::Interrupted { command });
+                break;
+            }
             let t = c as Real * dt;
             let s = profile.map(|p| p.sample(t * stretch).0).unwrap_or(1.0);
             let at = PathPoint {
@@ -891,6 +938,12 @@ impl Controller {
     fn execute(&mut self, mut planned: Planned) -> Result<MoveReport, ControllerError> {
         let n = self.n();
         let dt = self.cycle_time;
+        // Nothing moves when the move (with a pending tail) would pass the time limit or the
+        // in-memory recording's size, or a stop was requested while it was planned.
+        self.check_budget(
+            planned.command,
+            planned.samples.len() / n + self.pending.as_ref().map_or(0, |p| p.tail.len() / n),
+        )?;
         let time = self.time;
         let origin = self.origin.clone();
         self.note_tool_shapes();

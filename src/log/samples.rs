@@ -61,6 +61,8 @@ pub struct Samples {
     pub cycles: Vec<CycleSample>,
     pub moves: Vec<MoveSpan>,
     pub points: Vec<TaughtSample>,
+    /// What could not be read (damaged chunks skipped, a file cut short).
+    pub damage: super::Damage,
 }
 
 impl Samples {
@@ -100,21 +102,16 @@ fn move_event(text: &str) -> Option<(&str, bool, &str)> {
     ok.then_some((command, started, rest))
 }
 
-/// Reads the recording at `path` (complete or cut short) into plain samples: every
+/// Reads the recording at `path` (complete, cut short or damaged: see [`Samples::damage`])
+/// into plain samples: every
 /// `/joint_states` cycle with the `/tcp` of the same time, the move spans from the
 /// controller's lines on `/log`, and the taught points from the `/scene/static` snapshots.
 pub fn read_samples(path: &Path) -> Result<Samples, LogError> {
-    let bytes = std::fs::read(path).map_err(|e| rerr(path, e))?;
-    let meta = super::read::metadata(&bytes);
-    drop(bytes);
-    let mut s = Samples {
-        robot: meta.get("robosim").and_then(|m| m.get("robot")).cloned(),
-        ..Default::default()
-    };
+    let mut s = Samples::default();
     let mut tcp: Option<(u64, Pose, Real, Real)> = None;
     // Cycles waiting for their /tcp (it follows /joint_states at the same time).
     let mut open_moves: Vec<usize> = Vec::new();
-    for_each_message(path, |m| {
+    let (meta, damage) = for_each_message(path, |m| {
         let schema = m
             .channel
             .schema
@@ -259,6 +256,8 @@ pub fn read_samples(path: &Path) -> Result<Samples, LogError> {
         Ok(())
     })?;
     let _ = tcp;
+    s.robot = meta.get("robosim").and_then(|m| m.get("robot")).cloned();
+    s.damage = damage;
     Ok(s)
 }
 

@@ -38,7 +38,10 @@ fn picture_file(program_dir: Option<&Path>, name: &str) -> Fallible<PathBuf> {
             "picture file {name:?} refused: give a bare file name ending in .svg or .png (letters, digits, '.', '_', '-'); it lives next to the program"
         )));
     }
-    Ok(dir.join(name))
+    // The one path rule of every file a script writes: inside the program's directory, never
+    // through a symbolic link (a downloaded program can contain links).
+    crate::files::resolve(dir, name, crate::files::Access::Write)
+        .map_err(|e| fail(format!("picture file {name:?} refused: {e}")))
 }
 
 fn draw_options(m: &Map) -> Fallible<DrawOptions> {
