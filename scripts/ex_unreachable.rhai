@@ -33,8 +33,8 @@ let target = pose(d * cos(deg(30)), d * sin(deg(30)), 0);
 let e = message_of(|| r.ik(target));
 assert(type_of(e) == "string", "the caught error is the message");
 let beyond_mm = (d - (l1 + l2)) * 1000.0;
-let expected = `target is ${fixed(beyond_mm, 1)} mm beyond the reach of planar_2r (max ${fixed(l1 + l2, 2)} m)`;
-assert(expected == "target is 112.4 mm beyond the reach of planar_2r (max 1.70 m)", expected);
+let expected = `target is ${fixed(beyond_mm, 1)} mm beyond the reach of planar_2r (max ${fixed((l1 + l2) * 1000.0, 1)} mm)`;
+assert(expected == "target is 112.4 mm beyond the reach of planar_2r (max 1700.0 mm)", expected);
 assert(e == expected, `message: ${e}`);
 // The same error from every IK entry point with a closed form.
 for f in [|| r.ik_all(target), || r.ik_closest(target, [0, 0]), || r.ik_config(target, "up")] {
@@ -52,7 +52,7 @@ let x = 0.1;
 let y = 0.15;
 let inside_mm = (abs(l1 - l2) - sqrt(x * x + y * y)) * 1000.0;
 let e = message_of(|| r.ik(pose(x, y, 0)));
-let expected = `target is ${fixed(inside_mm, 1)} mm inside the inner boundary of the workspace of planar_2r (min ${fixed(abs(l1 - l2), 2)} m)`;
+let expected = `target is ${fixed(inside_mm, 1)} mm inside the inner boundary of the workspace of planar_2r (min ${fixed(abs(l1 - l2) * 1000.0, 1)} mm)`;
 assert(e == expected, `message: ${e}, expected ${expected}`);
 assert(e.contains("119.7 mm inside"), e);
 
@@ -68,7 +68,11 @@ let ur5 = load_robot("ur5");
 let far = pose(3.0, 0.0, 0.0);
 let e = message_of(|| ur5.ik(far));
 let a23 = 0.425 + 0.39225;
-assert(e.contains(`beyond the reach of ur5 (max ${fixed(a23, 2)} m)`), e);
+// a2 + a3 = 817.25 mm sits on a rounding tie at one decimal: compare the number, not its digits.
+assert(e.contains("beyond the reach of ur5 (max ") && e.ends_with(" mm)"), e);
+let at = e.index_of("(max ") + 5;
+let max_mm = e.sub_string(at, e.len() - 4 - at).parse_float();
+assert(abs(max_mm - a23 * 1000.0) <= 0.05 + 1e-9, `max ${max_mm} mm vs a2 + a3 = ${a23 * 1000.0} mm`);
 let start = e.index_of("target is ") + 10;
 let miss_mm = e.sub_string(start, e.index_of(" mm") - start).parse_float();
 let all_links = 0.089159 + 0.425 + 0.39225 + 0.10915 + 0.09465 + 0.0823;

@@ -12,9 +12,14 @@
 //! | [`cell`]       | several robots on one clock: signals, devices, triggers, barriers, zones |
 //! | [`log`]        | MCAP recording and the live Foxglove view, info, CSV export, recovery, samples (the only layer naming mcap and the Foxglove SDK) |
 //! | [`record`]     | the controller observer that feeds recordings and the live view (FK of every frame, pacing) |
+//! | [`picture`]    | headless SVG/PNG drawings and plots from plain data (the only layer naming tiny-skia) |
+//! | [`depict`]     | robots, cells and trajectories turned into `picture`'s plain data     |
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
 //! | [`repl`]       | `robosim repl`, the teach-in REPL (the only layer naming rustyline)  |
 //! | [`cli`]        | the `robosim` command line                                           |
+//! | [`files`]      | which files a script or data file may reach, size caps, safe outputs |
+//! | [`interrupt`]  | the process-wide stop request (Ctrl-C) long computations check       |
+//! | [`fuzz`]       | the in-process fuzzer of every reader and the script API (dev tool)  |
 //!
 //! Dependencies point downwards: `math` ← `geometry` ← `model` ← `kinematics` ← `script` ← `cli`;
 //! `cell` owns controllers and sits between `controller` (which knows one robot) and `script`;
@@ -24,12 +29,17 @@
 
 pub mod cell;
 pub mod controller;
+pub mod depict;
+pub mod files;
+pub mod fuzz;
 pub mod geometry;
+pub mod interrupt;
 pub mod kinematics;
 pub mod log;
 pub mod math;
 pub mod model;
 pub mod motion;
+pub mod picture;
 pub mod record;
 pub mod repl;
 pub mod script;

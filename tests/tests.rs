@@ -7,6 +7,8 @@ mod util;
 mod cli;
 // Every script under scripts/ runs and passes.
 mod scripts;
+// `check` at scale: parallel jobs, shards, JUnit/JSONL reports, timeouts, manifests.
+mod check_batch;
 // FK, rotations, slerp and transforms against the independent reference data.
 mod reference;
 // Property tests: matrix ↔ quaternion ↔ axis-angle ↔ every Euler sequence, poses.
@@ -36,5 +38,16 @@ mod proto_check;
 mod live;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
 mod repl;
+// A newcomer's first hour: implausible units warned, errors naming the typed command,
+// typo suggestions, the REPL's start, readable saved programs, robot names and files.
+mod first_hour;
+// The Robotics Toolbox's trajectory functions and the controller's exact recorded rates.
+mod traj;
+// Issue 13: one regression test per item (no input panics, hangs, escapes or loses a file).
+mod hardening;
+// A short in-process fuzzing run of every reader and the script API.
+mod fuzz;
+// Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
+mod picture;
 // URDF robots against k and the TOML robots, convert, negative axes, bad input, fuzzing.
 mod urdf;

@@ -503,14 +503,13 @@ fn visual_meshes_are_drawn_in_the_recording_in_their_colours() {
 /// The double pendulum with a TCP 100 mm out along link 2 (its URDF ends at joint 2's axis,
 /// where the tip's position does not depend on q2).
 fn pendulum_with_tool() -> RobotModel {
+    // The wrapper names its URDF relative to itself, inside its directory (the path rule).
     let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(repo_path(PENDULUM), dir.path().join("pendulum.urdf")).unwrap();
     let w = dir.path().join("pendulum.toml");
     std::fs::write(
         &w,
-        format!(
-            "[urdf]\nfile = {:?}\n[robot]\nunits = {{ length = \"mm\", angle = \"deg\" }}\n[tool]\ntr = [0, 0, 100]\n",
-            repo_path(PENDULUM)
-        ),
+        "[urdf]\nfile = \"pendulum.urdf\"\n[robot]\nunits = { length = \"mm\", angle = \"deg\" }\n[tool]\ntr = [0, 0, 100]\n",
     )
     .unwrap();
     load_robot_file(&w, &LoadOptions::kinematics_only()).unwrap()
@@ -916,7 +915,17 @@ fn convert_writes_a_joint_table_that_loads_to_the_same_model() {
             );
         }
     }
-    // To standard output: the same table, mesh paths absolute.
+    // The meshes outside the output's directory were copied beside it (the path rule: a
+    // robot file's meshes lie inside its directory), byte for byte.
+    let copied = dir.path().join("tool0-ur5_robot-meshes/shoulder.stl");
+    assert_eq!(
+        std::fs::read(&copied).unwrap(),
+        std::fs::read(repo_path(
+            "tests/fixtures/urdf/example-robot-data/robots/ur_description/meshes/ur5/collision/shoulder.stl"
+        ))
+        .unwrap()
+    );
+    // To standard output: the same table, mesh paths relative to the current directory.
     let o = robosim(&["convert", UR5, "--tip", "tool0"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
@@ -924,11 +933,8 @@ fn convert_writes_a_joint_table_that_loads_to_the_same_model() {
         .lines()
         .find(|l| l.starts_with("file = "))
         .expect("a mesh");
-    assert!(
-        line.contains(&repo_path("tests").display().to_string()),
-        "{line}"
-    );
-    let m = robosim::model::parse_robot_in(&text, "stdout.toml", Some(Path::new("/"))).unwrap();
+    assert!(line.starts_with("file = \"tests/fixtures/urdf/"), "{line}");
+    let m = robosim::model::parse_robot_in(&text, "stdout.toml", Some(&repo_path("."))).unwrap();
     assert_eq!(m.dof(), 6);
     // A TOML robot converts too: the Panda's DH offsets and flange row become a table.
     let p = dir.path().join("panda.toml");
@@ -1483,4 +1489,196 @@ proptest! {
             let _ = parse_urdf(text, "fuzz.urdf", Some(&dir), &opts);
         }
     }
+}
+
+// ------------------------------------------------------------------ pictures
+
+#[test]
+fn draw_takes_a_urdf_robot_with_its_tip_and_marks_the_frames_where_k_puts_them() {
+    use crate::picture::{by_id, elements, f, project, projection};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ur5.svg");
+    let q = [0.4, -1.2, 1.0, -0.7, 1.3, 0.2];
+    let joints: Vec<String> = q.iter().map(|v| v.to_string()).collect();
+    let o = robosim(&[
+        "draw",
+        repo_path(UR5).to_str().unwrap(),
+        "--tip",
+        "tool0",
+        "--joints",
+        &joints.join(","),
+        "--view",
+        "front",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    let m = projection(&svg);
+    let circles = elements(&svg, "circle");
+    // The k crate's own reading of the same URDF: every joint's frame and the tip.
+    let chain = k::Chain::<f64>::from_urdf_file(repo_path(UR5)).unwrap();
+    let end = chain.find_link("tool0").unwrap();
+    let serial = k::SerialChain::from_end(end);
+    serial.set_joint_positions_unchecked(&q);
+    serial.update_transforms();
+    let mut expected: Vec<(String, Vec3)> = serial
+        .iter()
+        .filter(|n| !matches!(n.joint().joint_type, k::JointType::Fixed))
+        .map(|n| {
+            let p = from_k(&n.world_transform().unwrap());
+            (format!("frame-{}", n.joint().name), p.translation.vector)
+        })
+        .collect();
+    assert_eq!(expected.len(), 6);
+    let tip = from_k(&end.world_transform().unwrap());
+    expected.push(("tcp".into(), tip.translation.vector));
+    for (id, p) in &expected {
+        let c = by_id(&circles, id);
+        let want = project(&m, p);
+        let got = [f(c, "cx"), f(c, "cy")];
+        let err = (got[0] - want[0]).hypot(got[1] - want[1]);
+        assert!(err <= 0.5, "{id}: {got:?} vs {want:?}");
+    }
+    // Without --tip the UR5's tree has several leaves: exit 2 naming them, no file.
+    let none = dir.path().join("none.svg");
+    let o = robosim(&[
+        "draw",
+        repo_path(UR5).to_str().unwrap(),
+        "-o",
+        none.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("tool0"), "{}", stderr(&o));
+    assert!(!none.exists());
+}
+
+// ------------------------------------------------------------------ hardening (issue 13)
+
+#[test]
+fn mesh_names_follow_the_path_rule_and_numbers_and_joints_are_bounded() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("robot");
+    std::fs::create_dir(&dir).unwrap();
+    let cube = repo_path("tests/fixtures/unit_cube.stl");
+    std::fs::copy(&cube, root.path().join("outside.stl")).unwrap();
+    std::fs::copy(&cube, dir.join("inside.stl")).unwrap();
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(root.path().join("outside.stl"), dir.join("out.stl")).unwrap();
+        let fifo = dir.join("fifo.stl");
+        let ok = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, "mkfifo");
+    }
+    let with_mesh = |kind: &str, file: &str| {
+        ARM.replace(
+            "<link name=\"l2\"/>",
+            &format!("<link name=\"l2\"><{kind}><geometry><mesh filename=\"{file}\"/></geometry></{kind}></link>"),
+        )
+    };
+    let load_text = |text: &str, opts: &LoadOptions| {
+        let p = dir.join("m.urdf");
+        std::fs::write(&p, text).unwrap();
+        load_robot_file(&p, opts)
+    };
+    let plain = LoadOptions::default();
+    // Inside the URDF's directory: read (the cube's 12 triangles).
+    let m = load_text(&with_mesh("collision", "inside.stl"), &plain).unwrap();
+    match &m.collision.shapes_of(1)[0].shape {
+        Shape::Mesh { triangles, .. } => assert_eq!(triangles.len(), 12),
+        other => panic!("{other:?}"),
+    }
+    let mut refused = vec![
+        "../outside.stl",
+        "file:///etc/hostname",
+        "package://robot/../outside.stl",
+    ];
+    if cfg!(unix) {
+        refused.extend(["out.stl", "fifo.stl"]);
+    }
+    for name in refused {
+        // A collision mesh the rule refuses is an error naming the link and the name ...
+        let e = load_text(&with_mesh("collision", name), &plain)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("link \"l2\"") && e.contains("refused"),
+            "{name}: {e}"
+        );
+        // ... a visual one a warning; neither is read.
+        let m = load_text(&with_mesh("visual", name), &plain).unwrap();
+        assert_eq!(m.warnings.len(), 1, "{name}: {:?}", m.warnings);
+        assert!(m.warnings[0].contains("refused"), "{:?}", m.warnings);
+        assert!(m.visuals.of_link(1).is_empty());
+    }
+    // A package path is the deliberate way out: package://pkg/... in DIR/pkg.
+    let pkg = root.path().join("pkgs/pkg/meshes");
+    std::fs::create_dir_all(&pkg).unwrap();
+    std::fs::copy(&cube, pkg.join("c.stl")).unwrap();
+    let text = with_mesh("collision", "package://pkg/meshes/c.stl");
+    let lost = load_text(&text, &plain).unwrap();
+    assert!(
+        lost.warnings[0].contains("not found"),
+        "{:?}",
+        lost.warnings
+    );
+    let found = load_text(
+        &text,
+        &LoadOptions {
+            package_paths: vec![root.path().join("pkgs")],
+            ..LoadOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(found.warnings.is_empty(), "{:?}", found.warnings);
+    assert_eq!(found.collision.shapes_of(1).len(), 1);
+    // Numbers beyond ±1e6 (robosim's bound on a coordinate), as in a joint table.
+    let far = ARM.replace("<origin xyz=\"0.5 0 0\"/>", "<origin xyz=\"2e6 0 0\"/>");
+    let e = load_text(&far, &plain).unwrap_err().to_string();
+    assert!(e.contains("joint \"j2\"") && e.contains("2000000"), "{e}");
+    let big_box = ARM.replace(
+        "<link name=\"l2\"/>",
+        "<link name=\"l2\"><collision><geometry><box size=\"1 1 5e6\"/></geometry></collision></link>",
+    );
+    let e = load_text(&big_box, &plain).unwrap_err().to_string();
+    assert!(e.contains("link \"l2\""), "{e}");
+    // A scale that takes a mesh's vertices beyond the bound.
+    std::fs::write(
+        dir.join("ten.stl"),
+        "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 10 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
+    )
+    .unwrap();
+    let huge = with_mesh("collision", "ten.stl").replace(
+        "filename=\"ten.stl\"",
+        "filename=\"ten.stl\" scale=\"9e5 9e5 9e5\"",
+    );
+    let e = load_text(&huge, &plain).unwrap_err().to_string();
+    assert!(e.contains("link \"l2\"") && e.contains("vertex"), "{e}");
+    // At most MAX_JOINTS (64) moving joints, as for joint tables.
+    let chain = |n: usize| {
+        let mut t = String::from("<robot name=\"long\"><link name=\"l0\"/>");
+        for i in 1..=n {
+            t += &format!(
+                "<link name=\"l{i}\"/><joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{i}\"/><origin xyz=\"0 0 0.1\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" velocity=\"1\"/></joint>",
+                i - 1
+            );
+        }
+        t + "</robot>"
+    };
+    assert_eq!(
+        load_text(&chain(robosim::model::MAX_JOINTS), &plain)
+            .unwrap()
+            .dof(),
+        64
+    );
+    let e = load_text(&chain(robosim::model::MAX_JOINTS + 1), &plain)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("65 moving joints") && e.contains("at most 64"),
+        "{e}"
+    );
 }

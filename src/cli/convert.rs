@@ -9,7 +9,8 @@
 //! file reloads to the model within 1e-13 m and 1e-13 rad. A DH offset is folded into its
 //! row (the joint-table zero is the table itself). What a joint table cannot hold is said in
 //! a comment: visual geometry (drawing only) and mesh shapes whose scale is not one positive
-//! number.
+//! number. Mesh names obey the path rule of robot files (inside the file's directory): with
+//! `-o FILE`, meshes outside `FILE`'s directory are copied into `STEM-meshes/` beside it.
 
 use super::RobotArgs;
 use anyhow::Context;
@@ -23,7 +24,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 pub fn convert(robot: &str, args: &RobotArgs, output: Option<&Path>) -> anyhow::Result<ExitCode> {
-    let path = super::robot_path(robot);
+    let path = super::robot_path(robot)?;
     let opts = robosim::model::LoadOptions {
         visuals: false,
         ..args.load_options(false)
@@ -32,12 +33,21 @@ pub fn convert(robot: &str, args: &RobotArgs, output: Option<&Path>) -> anyhow::
     for w in &model.warnings {
         eprintln!("warning: {w}");
     }
-    let mesh_dir = output.map(|o| {
-        o.parent()
+    // Mesh names in a robot file lie inside its directory (the path rule of
+    // `robosim::files`): relative to the output's directory, meshes outside it copied into
+    // `STEM-meshes/` beside it; on standard output, relative to the current directory.
+    let mesh_dir = match output {
+        Some(o) => o
+            .parent()
             .filter(|p| !p.as_os_str().is_empty())
-            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-    });
-    let (text, notes) = joint_table(&model, mesh_dir.as_deref());
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        None => PathBuf::from("."),
+    };
+    let mut model = model;
+    if let Some(o) = output {
+        copy_outside_meshes(&mut model, o, &mesh_dir)?;
+    }
+    let (text, notes) = joint_table(&model, Some(&mesh_dir));
     for n in &notes {
         eprintln!("warning: {n}");
     }
@@ -48,6 +58,52 @@ pub fn convert(robot: &str, args: &RobotArgs, output: Option<&Path>) -> anyhow::
         None => print!("{text}"),
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Copies the collision meshes that lie outside `dir` (the output's directory) into
+/// `dir/STEM-meshes/` and points the model's mesh sources at the copies.
+fn copy_outside_meshes(model: &mut RobotModel, output: &Path, dir: &Path) -> anyhow::Result<()> {
+    let base = dir
+        .canonicalize()
+        .with_context(|| format!("cannot open the directory {}", dir.display()))?;
+    let stem = output
+        .file_stem()
+        .map_or_else(|| "robot".into(), |s| s.to_string_lossy().into_owned());
+    let copies = base.join(format!("{stem}-meshes"));
+    let mut taken: Vec<(PathBuf, PathBuf)> = Vec::new();
+    for src in &mut model.collision.mesh_sources {
+        let abs = src.file.canonicalize().unwrap_or_else(|_| src.file.clone());
+        if abs.starts_with(&base) {
+            continue;
+        }
+        if let Some((_, copy)) = taken.iter().find(|(from, _)| *from == abs) {
+            src.file = copy.clone();
+            continue;
+        }
+        let name = abs
+            .file_name()
+            .map_or_else(|| "mesh".into(), |n| n.to_string_lossy().into_owned());
+        let mut copy = copies.join(&name);
+        let mut n = 2;
+        while taken.iter().any(|(_, c)| *c == copy) {
+            copy = copies.join(format!("{n}-{name}"));
+            n += 1;
+        }
+        std::fs::create_dir_all(&copies)
+            .with_context(|| format!("cannot create {}", copies.display()))?;
+        std::fs::copy(&abs, &copy)
+            .with_context(|| format!("cannot copy {} to {}", abs.display(), copy.display()))?;
+        taken.push((abs, copy.clone()));
+        src.file = copy;
+    }
+    if !taken.is_empty() {
+        eprintln!(
+            "copied {} mesh file(s) into {} (a robot file's meshes lie inside its directory)",
+            taken.len(),
+            copies.display()
+        );
+    }
+    Ok(())
 }
 
 /// A number for the file: the shortest decimal within half a `step` of `x` (what a person
@@ -112,7 +168,7 @@ fn quoted(s: &str) -> String {
 }
 
 /// The joint-table text of `model`, and what could not be written. Mesh paths are written
-/// relative to `mesh_dir` when given, else absolute.
+/// relative to `mesh_dir` when given (with `..` where they lie outside it), else absolute.
 pub fn joint_table(model: &RobotModel, mesh_dir: Option<&Path>) -> (String, Vec<String>) {
     let mut out = String::new();
     let mut notes = Vec::new();

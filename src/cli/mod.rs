@@ -1,22 +1,29 @@
 //! The command line: argument parsing (clap) and the subcommands `run`, `repl`, `check`, `fk`,
-//! `ik`, `jacobian`, `convert` and `log`.
+//! `ik`, `jacobian`, `convert`, `log`, and the pictures `draw`, `plot` and `workspace`.
 //!
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
 
+mod batch;
 mod check;
 mod convert;
+mod draw;
 mod fk;
 mod ik;
 mod jacobian;
 mod joints;
 mod live;
 mod log;
+mod manifest;
+pub mod output;
+mod plot;
 mod repl;
 mod run;
+mod workspace;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -64,11 +71,19 @@ impl RobotArgs {
 
 /// Loads the robot a command names (a file, or a name in robots/) for its kinematics, and
 /// prints what loading warned about on standard error.
-pub fn load_robot_arg(
+pub fn load_robot_arg(arg: &str, args: &RobotArgs) -> anyhow::Result<robosim::model::RobotModel> {
+    load_robot_with(arg, args, true)
+}
+
+/// [`load_robot_arg`] with the geometry too (`kinematics_only = false`: collision and
+/// visual meshes), for the pictures.
+pub fn load_robot_with(
     arg: &str,
     args: &RobotArgs,
-) -> Result<robosim::model::RobotModel, robosim::model::ModelError> {
-    let model = robosim::model::load_robot_file(&robot_path(arg), &args.load_options(true))?;
+    kinematics_only: bool,
+) -> anyhow::Result<robosim::model::RobotModel> {
+    let model =
+        robosim::model::load_robot_file(&robot_path(arg)?, &args.load_options(kinematics_only))?;
     for w in &model.warnings {
         eprintln!("warning: {w}");
     }
@@ -78,15 +93,21 @@ pub fn load_robot_arg(
 /// Options shared by the commands that run scripts.
 #[derive(clap::Args, Clone)]
 pub struct ScriptArgs {
-    /// Robot file the script gets with `robot()`.
-    #[arg(long, value_name = "FILE")]
-    robot: Option<PathBuf>,
-    /// Directory `load_robot("name")` reads `name.toml` from.
-    #[arg(long, value_name = "DIR", default_value = "robots")]
-    robots_dir: PathBuf,
-    /// Stop a script after this many Rhai operations (runaway-loop guard).
-    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations)]
+    /// Robot file the script gets with `robot()`, or a robot name from the robots directory
+    /// (`ur5`); checked before the script starts.
+    #[arg(long, value_name = "FILE|NAME")]
+    robot: Option<String>,
+    /// Directory `load_robot("name")` reads `name.toml` from [default: ./robots if it exists,
+    /// else the robots directory of the source robosim was built from].
+    #[arg(long, value_name = "DIR")]
+    robots_dir: Option<PathBuf>,
+    /// Stop a script after this many Rhai operations (runaway-loop guard; at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations, value_parser = clap::value_parser!(u64).range(1..))]
     max_operations: u64,
+    /// Stop a program whose moves and waits would run the robot's clock past this many
+    /// simulated seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = robosim::script::DEFAULT_MAX_SIM_TIME, value_parser = positive_seconds)]
+    max_sim_time: f64,
     /// Scene file (TOML) with the cell's objects; every move is checked against it.
     #[arg(long, value_name = "FILE")]
     scene: Option<PathBuf>,
@@ -95,36 +116,32 @@ pub struct ScriptArgs {
 }
 
 impl ScriptArgs {
-    fn options(&self) -> robosim::script::ScriptOptions {
-        robosim::script::ScriptOptions {
-            robot: self.robot.clone(),
-            robots_dir: self.robots_dir.clone(),
+    fn options(&self) -> anyhow::Result<robosim::script::ScriptOptions> {
+        let robots_dir = robots_dir(self.robots_dir.as_deref());
+        // The robot file is checked before anything runs (bad input: exit status 2).
+        let robot = match &self.robot {
+            Some(r) => {
+                let path = robot_path_in(r, &robots_dir).context("--robot")?;
+                // Loaded with --tip and --package-path, as the script will; what loading
+                // warns about (a URDF's missing mesh file) is printed before the program runs.
+                let model = robosim::model::load_robot_file(&path, &self.urdf.load_options(false))
+                    .context("--robot")?;
+                for w in &model.warnings {
+                    eprintln!("warning: {w}");
+                }
+                Some(path)
+            }
+            None => None,
+        };
+        Ok(robosim::script::ScriptOptions {
+            robot,
+            robots_dir,
             max_operations: self.max_operations,
+            max_sim_time: self.max_sim_time,
             scene: self.scene.clone(),
             robot_options: self.urdf.load_options(false),
             ..Default::default()
-        }
-    }
-
-    /// A URDF (or URDF wrapper) given with `--robot`, loaded once up front so that what
-    /// loading warns about (a missing mesh file) is printed before the program runs; an
-    /// error is left to the script, which reports it where the robot is first used.
-    fn warn_about_robot(&self) {
-        let Some(path) = &self.robot else { return };
-        let text = std::fs::read_to_string(path).unwrap_or_default();
-        let urdf = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
-            || text.trim_start().starts_with('<')
-            || text.lines().any(|l| l.trim() == "[urdf]");
-        if !urdf {
-            return;
-        }
-        if let Ok(model) = robosim::model::load_robot_file(path, &self.urdf.load_options(false)) {
-            for w in &model.warnings {
-                eprintln!("warning: {w}");
-            }
-        }
+        })
     }
 }
 
@@ -134,14 +151,14 @@ pub struct LogArgs {
     /// Record the run to this MCAP file (simulated time; opens in Foxglove).
     #[arg(long, value_name = "FILE")]
     log: Option<PathBuf>,
-    /// Write /joint_states and /tcp every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every)]
+    /// Write /joint_states and /tcp every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_every: u32,
-    /// Write /tf every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every)]
+    /// Write /tf every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_tf_every: u32,
-    /// Write the TCP path on /scene every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every)]
+    /// Write the TCP path on /scene every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_scene_every: u32,
 }
 
@@ -202,6 +219,8 @@ enum Command {
         paths: Vec<PathBuf>,
         #[command(flatten)]
         args: ScriptArgs,
+        #[command(flatten)]
+        check: check::CheckArgs,
     },
     /// Write a robot (a URDF, or any robot file) as the lecture's joint table (TOML, mm, deg).
     Convert {
@@ -209,8 +228,9 @@ enum Command {
         robot: String,
         #[command(flatten)]
         urdf: RobotArgs,
-        /// Write to this file (mesh paths relative to it) instead of standard output
-        /// (mesh paths absolute).
+        /// Write to this file (mesh paths relative to it; meshes outside its directory are
+        /// copied into STEM-meshes/ beside it) instead of standard output (mesh paths
+        /// relative to the current directory).
         #[arg(long, short, value_name = "FILE")]
         output: Option<PathBuf>,
     },
@@ -237,8 +257,20 @@ enum Command {
         #[command(flatten)]
         urdf: RobotArgs,
         /// Target TCP pose: a 4×4 row-major homogeneous matrix in metres, as JSON.
-        #[arg(long, value_name = "MATRIX", allow_hyphen_values = true)]
-        pose_json: String,
+        #[arg(long, value_name = "MATRIX", allow_hyphen_values = true, required_unless_present = "xyz", conflicts_with_all = ["xyz", "ypr"])]
+        pose_json: Option<String>,
+        /// Target TCP position x,y,z in the robot file's length unit (mm by default).
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        xyz: Option<String>,
+        /// Target orientation as yaw,pitch,roll (Rz·Ry·Rx) in the robot file's angle unit
+        /// (degrees by default); default 0,0,0. Needs --xyz.
+        #[arg(
+            long,
+            value_name = "A,B,C",
+            allow_hyphen_values = true,
+            requires = "xyz"
+        )]
+        ypr: Option<String>,
         /// Every 2π-equivalent inside the limits as its own solution (plus out-of-limit ones).
         #[arg(long)]
         all: bool,
@@ -271,10 +303,95 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Draw the robot (and its cell) as an SVG or PNG picture.
+    Draw {
+        /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
+        robot: String,
+        #[command(flatten)]
+        urdf: RobotArgs,
+        /// Joint values, comma-separated: radians (metres for prismatic joints); default: the
+        /// robot's `home` (else `zero`) configuration.
+        #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
+        joints: Option<String>,
+        /// Revolute joint values are given in degrees.
+        #[arg(long)]
+        deg: bool,
+        /// Scene file (TOML) with the cell's obstacles.
+        #[arg(long, value_name = "FILE")]
+        scene: Option<PathBuf>,
+        /// Points file (TOML) whose taught points are drawn.
+        #[arg(long, value_name = "FILE")]
+        points: Option<PathBuf>,
+        /// iso, front (x–z), side (y–z) or top (x–y).
+        #[arg(long, default_value = "iso")]
+        view: String,
+        /// Picture size in pixels.
+        #[arg(long, value_name = "WxH", default_value = "900x720", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Output file, .svg or .png (default: ROBOT-VIEW.svg).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
+    /// Plot a recording: joints against time, the TCP speed, or the TCP path.
+    Plot {
+        /// The MCAP recording (`robosim run --log`).
+        recording: PathBuf,
+        /// joints (position, velocity, acceleration), tcp (speed) or path (three views).
+        #[arg(long, default_value = "joints")]
+        what: String,
+        /// Robot file (or a name in robots/) for the joint limits (default: the one the
+        /// recording names).
+        #[arg(long, value_name = "FILE")]
+        robot: Option<String>,
+        #[command(flatten)]
+        urdf: RobotArgs,
+        /// Output file, .svg or .png (default: RECORDING-WHAT.svg beside the recording).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
+    /// Map the reachable and dexterous workspace in a plane (sampled IK and FK).
+    Workspace {
+        /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
+        robot: String,
+        #[command(flatten)]
+        urdf: RobotArgs,
+        /// xz or xy (default: xz; xy for planar arms), through the zero pose's TCP.
+        #[arg(long)]
+        plane: Option<String>,
+        /// Cells along each side of the grid.
+        #[arg(long, value_name = "N", default_value_t = 100)]
+        cells: usize,
+        /// Output file, .svg or .png (default: ROBOT-workspace-PLANE.svg).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
 }
 
-/// Parses the arguments and runs the command.
+/// `900x720` → (900, 720), each 200 to 8000 px.
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("{s:?}: expected WIDTHxHEIGHT in pixels, e.g. 900x720, each 200 to 8000");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(200..=8000).contains(&w) || !(200..=8000).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// Parses the arguments and runs the command; a failed write to standard output (other
+/// than a reader hanging up) is reported at the end.
 pub fn run() -> anyhow::Result<ExitCode> {
+    let code = command()?;
+    if let Some(e) = output::finish() {
+        anyhow::bail!("cannot write to standard output: {e}");
+    }
+    Ok(code)
+}
+
+fn command() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run {
@@ -283,7 +400,6 @@ pub fn run() -> anyhow::Result<ExitCode> {
             log,
             live,
         } => {
-            args.warn_about_robot();
             let live = match live::start(&live) {
                 Ok(v) => v,
                 Err(code) => return Ok(code),
@@ -292,11 +408,11 @@ pub fn run() -> anyhow::Result<ExitCode> {
                 live,
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
-                    joints_every: log.log_every.max(1),
-                    tf_every: log.log_tf_every.max(1),
-                    scene_every: log.log_scene_every.max(1),
+                    joints_every: log.log_every,
+                    tf_every: log.log_tf_every,
+                    scene_every: log.log_scene_every,
                 },
-                ..args.options()
+                ..args.options()?
             };
             run::run(&script, &opts)
         }
@@ -306,7 +422,6 @@ pub fn run() -> anyhow::Result<ExitCode> {
             log,
             live,
         } => {
-            args.warn_about_robot();
             let live = match live::start(&live) {
                 Ok(v) => v,
                 Err(code) => return Ok(code),
@@ -315,7 +430,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
                 robosim::script::ScriptOptions {
                     log,
                     live,
-                    ..args.options()
+                    ..args.options()?
                 },
                 points,
             )
@@ -330,7 +445,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             } => log::export(&file, &topic, out.as_deref()),
             LogCommand::Recover { input, output } => log::recover(&input, &output),
         },
-        Command::Check { paths, args } => check::check(&paths, &args.options()),
+        Command::Check { paths, args, check } => check::check(&paths, &args.options()?, &check),
         Command::Convert {
             robot,
             urdf,
@@ -347,13 +462,17 @@ pub fn run() -> anyhow::Result<ExitCode> {
             robot,
             urdf,
             pose_json,
+            xyz,
+            ypr,
             all,
             near,
             deg,
             json,
         } => ik::ik(&ik::IkArgs {
             model: &load_robot_arg(&robot, &urdf)?,
-            pose_json: &pose_json,
+            pose_json: pose_json.as_deref(),
+            xyz: xyz.as_deref(),
+            ypr: ypr.as_deref(),
             all,
             near: near.as_deref(),
             deg,
@@ -367,25 +486,125 @@ pub fn run() -> anyhow::Result<ExitCode> {
             tool,
             json,
         } => jacobian::jacobian_cmd(&load_robot_arg(&robot, &urdf)?, &joints, deg, tool, json),
+        Command::Draw {
+            robot,
+            urdf,
+            joints,
+            deg,
+            scene,
+            points,
+            view,
+            size,
+            output,
+        } => draw::draw(&draw::DrawArgs {
+            robot: &robot,
+            urdf: &urdf,
+            joints: joints.as_deref(),
+            deg,
+            scene: scene.as_deref(),
+            points: points.as_deref(),
+            view: &view,
+            output: output.as_deref(),
+            size,
+        }),
+        Command::Plot {
+            recording,
+            what,
+            robot,
+            urdf,
+            output,
+        } => plot::plot(
+            &recording,
+            &what,
+            robot.as_deref(),
+            &urdf,
+            output.as_deref(),
+        ),
+        Command::Workspace {
+            robot,
+            urdf,
+            plane,
+            cells,
+            output,
+        } => workspace::workspace_cmd(&robot, &urdf, plane.as_deref(), cells, output.as_deref()),
     }
 }
 
-/// Resolves a robot argument: an existing path, or a bare name looked up as
-/// `robots/NAME.toml` (or `robots/NAME.urdf` when only that exists).
-pub fn robot_path(arg: &str) -> PathBuf {
+/// A positive, finite number of seconds (`--max-sim-time`).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s}: expected a positive number of seconds"))
+    }
+}
+
+/// The robots directory: `given`, else `./robots` when it exists, else the `robots`
+/// directory of the source tree this binary was built from (so that robot names work from
+/// any directory after `cargo install --path .`), else `./robots` (which then does not exist).
+pub fn robots_dir(given: Option<&Path>) -> PathBuf {
+    if let Some(d) = given {
+        return d.to_path_buf();
+    }
+    let here = PathBuf::from("robots");
+    if here.is_dir() {
+        return here;
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    if built.is_dir() {
+        built
+    } else {
+        here
+    }
+}
+
+/// Resolves a robot argument with the default robots directory (see [`robot_path_in`]).
+pub fn robot_path(arg: &str) -> anyhow::Result<PathBuf> {
+    robot_path_in(arg, &robots_dir(None))
+}
+
+/// Resolves a robot argument: a file (an existing path, or anything with a `/` or ending in
+/// `.toml`, `.urdf`, `.xacro` or `.xml`), else a robot name looked up as `NAME.toml` in
+/// `dir` (or `NAME.urdf` when only that exists); an unknown name is an error that lists the
+/// robots there.
+pub fn robot_path_in(arg: &str, dir: &Path) -> anyhow::Result<PathBuf> {
     let p = PathBuf::from(arg);
     let has_ext = [".toml", ".urdf", ".xacro", ".xml"]
         .iter()
         .any(|e| arg.ends_with(e));
     if p.exists() || arg.contains('/') || has_ext {
-        p
-    } else {
-        let toml = PathBuf::from("robots").join(format!("{arg}.toml"));
-        let urdf = PathBuf::from("robots").join(format!("{arg}.urdf"));
-        if !toml.exists() && urdf.exists() {
-            urdf
-        } else {
-            toml
+        return Ok(p);
+    }
+    for ext in ["toml", "urdf"] {
+        let file = dir.join(format!("{arg}.{ext}"));
+        if file.is_file() {
+            return Ok(file);
         }
     }
+    let files = robosim::script::RobotFiles {
+        robot: None,
+        robots_dir: dir.to_path_buf(),
+        scene: None,
+        options: robosim::model::LoadOptions::kinematics_only(),
+    };
+    let known = files.available();
+    if !dir.is_dir() {
+        anyhow::bail!(
+            "no robot named {arg:?}: the robots directory {} does not exist (give a robot file, or --robots-dir DIR)",
+            dir.display()
+        );
+    }
+    anyhow::bail!(
+        "no robot named {arg:?} in {} (robots there: {}); give a robot name or a robot file",
+        dir.display(),
+        if known.is_empty() {
+            "none".to_string()
+        } else {
+            known.join(", ")
+        }
+    )
 }

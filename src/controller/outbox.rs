@@ -268,6 +268,7 @@ impl Controller {
             events: self.outbox.events.len(),
         };
         let warnings = self.warnings.len();
+        let (notes, tool_noted) = (self.notes.len(), self.tool_noted);
         let out = f(self);
         self.q = s.q;
         self.qd = s.qd;
@@ -281,6 +282,9 @@ impl Controller {
         }
         self.outbox.events.truncate(s.events);
         self.warnings.truncate(warnings);
+        // The real move makes its notes again.
+        self.notes.truncate(notes);
+        self.tool_noted = tool_noted;
         Some(out)
     }
 
@@ -289,7 +293,7 @@ impl Controller {
         self.halt();
         let q = self.q.clone();
         for _ in 0..n {
-            self.emit(&q);
+            self.emit(&q, None);
         }
     }
 
@@ -374,7 +378,7 @@ impl Controller {
             let sigma = 1.0 - k as Real / (cycles + 1) as Real;
             u += sigma;
             let q = at(u);
-            self.emit(&q);
+            self.emit(&q, None);
         }
         self.halt();
         cycles

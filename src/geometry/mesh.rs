@@ -4,14 +4,21 @@
 //! through the `mesh-loader` crate, the only module that names it. Coordinates are returned
 //! scaled by `scale` (the file's length unit, or a URDF `<mesh scale="x y z">`).
 //!
-//! COLLADA: the file's `<unit meter="...">` and its node transforms are applied (by
-//! mesh-loader); `<up_axis>` is not (ROS tools differ on it; robot packages export Z_UP).
-//! Every mesh of the file is merged into one; the first material with a diffuse colour is
-//! the colour a drawing may use when the robot file gives none.
+//! COLLADA: the file's `<unit meter="...">` and its node transforms are applied;
+//! `<up_axis>` is not (ROS tools differ on it; robot packages export Z_UP). Every mesh of
+//! the file is merged into one; the first material with a diffuse colour is the colour a
+//! drawing may use when the robot file gives none.
 //!
 //! Plain data, no geometry library: the robot files (explicit link and tool shapes, URDF
-//! collision and visual meshes) and the world layer's scene file read meshes through here.
+//! collision and visual meshes) and the world layer's scene file read meshes through here,
+//! by [`load_mesh`] / [`load_mesh_file`]: the name is resolved inside the referring file's
+//! directory (for a URDF's `package://` names: inside the package's directory) by the rule
+//! of [`crate::files`] (regular files only, at most [`crate::files::MAX_MESH_FILE_BYTES`]),
+//! and parsing stops at [`super::MAX_MESH_TRIANGLES`] triangles or
+//! [`super::MAX_MESH_VERTICES`] vertices. Errors name what is wrong and where in the mesh
+//! file, never the file's bytes.
 
+use super::{MAX_MESH_TRIANGLES, MAX_MESH_VERTICES};
 use crate::math::{Real, Vec3};
 use std::path::Path;
 
@@ -28,38 +35,49 @@ pub struct MeshFile {
     pub rgba: Option<[f32; 4]>,
 }
 
-/// Reads a mesh file: OBJ if the name ends in `.obj`, COLLADA if it ends in `.dae` (any
-/// case), else STL (binary or ASCII); coordinates times `scale`. The error says what is
-/// wrong, without the path (callers add it with their file:line:column).
-pub fn load_mesh(path: &Path, scale: Real) -> Result<MeshData, String> {
-    let m = read_mesh(path, Vec3::repeat(scale))?;
+/// Reads mesh `name` (relative to `dir`, the directory of the scene or robot file naming
+/// it): OBJ if the name ends in `.obj`, COLLADA if it ends in `.dae` (any case), else STL
+/// (binary or ASCII); coordinates times `scale`. The error says what is wrong (callers add
+/// their file:line:column).
+pub fn load_mesh(dir: &Path, name: &str, scale: Real) -> Result<MeshData, String> {
+    let m = load_mesh_file(dir, name, Vec3::repeat(scale))?;
     Ok((m.vertices, m.triangles))
 }
 
-/// Reads a mesh file as [`load_mesh`] does, with a scale per axis (a URDF mesh's `scale`).
-/// A mirroring scale (an odd number of negative factors) reverses every triangle, so the
-/// surface keeps facing outwards. A mesh without triangles is an error.
-pub fn read_mesh(path: &Path, scale: Vec3) -> Result<MeshFile, String> {
-    if let Some(bad) = scale.iter().find(|s| !(s.is_finite() && **s != 0.0)) {
-        return Err(format!(
-            "mesh {}: scale must be non-zero finite numbers, got {bad}",
-            path.display()
-        ));
-    }
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("cannot read mesh {}: {e}", path.display()))?;
+/// Reads mesh `name` as [`load_mesh`] does, with a scale per axis (a URDF mesh's `scale`)
+/// and the file's own colour. A mesh that cannot be found gives an error starting with
+/// `cannot read mesh`; one the path rule refuses, `mesh … refused`.
+pub fn load_mesh_file(dir: &Path, name: &str, scale: Vec3) -> Result<MeshFile, String> {
+    let path = crate::files::resolve(dir, name, crate::files::Access::Read).map_err(|e| {
+        if e.starts_with("no file") {
+            format!("cannot read mesh {name:?}: {e}")
+        } else {
+            format!("mesh {name:?} refused: {e}")
+        }
+    })?;
+    let bytes = crate::files::read_regular(&path, crate::files::MAX_MESH_FILE_BYTES)
+        .map_err(|e| format!("cannot read mesh {name:?}: {e}"))?;
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let parsed = match ext.as_deref() {
-        Some("obj") => parse_obj(&String::from_utf8_lossy(&bytes), 1.0).map(plain),
-        Some("dae") => parse_collada(&bytes),
-        _ => parse_stl(&bytes, 1.0).map(plain),
-    };
-    let mut mesh = parsed.map_err(|m| format!("mesh {}: {m}", path.display()))?;
+    parse_mesh(&bytes, ext.as_deref(), scale).map_err(|m| format!("mesh {name:?}: {m}"))
+}
+
+/// Parses a mesh file's bytes by its (lower-case) extension: `obj`, `dae`, else STL. A
+/// mirroring scale (an odd number of negative factors) reverses every triangle, so the
+/// surface keeps facing outwards. A mesh without triangles is an error.
+pub fn parse_mesh(bytes: &[u8], ext: Option<&str>, scale: Vec3) -> Result<MeshFile, String> {
+    if let Some(bad) = scale.iter().find(|s| !(s.is_finite() && **s != 0.0)) {
+        return Err(format!("scale must be non-zero finite numbers, got {bad}"));
+    }
+    let mut mesh = match ext {
+        Some("obj") => parse_obj(&String::from_utf8_lossy(bytes), 1.0).map(plain),
+        Some("dae") => parse_collada(bytes),
+        _ => parse_stl(bytes, 1.0).map(plain),
+    }?;
     if mesh.triangles.is_empty() {
-        return Err(format!("mesh {}: no triangles", path.display()));
+        return Err("no triangles".into());
     }
     if scale != Vec3::repeat(1.0) {
         for v in &mut mesh.vertices {
@@ -118,6 +136,12 @@ pub fn parse_collada(bytes: &[u8]) -> Result<MeshFile, String> {
                 .map(|v| Vec3::new(v[0] as Real, v[1] as Real, v[2] as Real) * unit),
         );
         triangles.extend(m.faces.iter().map(|f| f.map(|i| i + offset)));
+        if triangles.len() > MAX_MESH_TRIANGLES {
+            return Err(format!("COLLADA: {}", too_many("triangles")));
+        }
+        if vertices.len() > MAX_MESH_VERTICES {
+            return Err(format!("COLLADA: {}", too_many("vertices")));
+        }
     }
     if let Some(bad) = vertices.iter().find(|v| !v.iter().all(|c| c.is_finite())) {
         return Err(format!("COLLADA: a vertex is not finite: {bad:?}"));
@@ -171,6 +195,12 @@ fn collada_unit(text: &str) -> Result<(std::borrow::Cow<'_, str>, Real), String>
     Ok((fixed.into(), unit))
 }
 
+fn too_many(what: &str) -> String {
+    format!(
+        "more {what} than the limit ({MAX_MESH_TRIANGLES} triangles, {MAX_MESH_VERTICES} vertices)"
+    )
+}
+
 /// Reads an STL file's bytes (binary or ASCII, recognised by content).
 pub fn parse_stl(bytes: &[u8], scale: Real) -> Result<MeshData, String> {
     let ascii = bytes.starts_with(b"solid")
@@ -192,6 +222,11 @@ fn parse_stl_binary(bytes: &[u8], scale: Real) -> Result<MeshData, String> {
         ));
     }
     let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+    if count > MAX_MESH_TRIANGLES {
+        return Err(format!(
+            "binary STL says {count} triangles, more than the limit of {MAX_MESH_TRIANGLES}"
+        ));
+    }
     let need = 84 + count * 50;
     if bytes.len() < need {
         return Err(format!(
@@ -234,6 +269,9 @@ fn parse_stl_ascii(text: &str, scale: Real) -> Result<MeshData, String> {
                         xyz.len()
                     ));
                 }
+                if vertices.len() >= MAX_MESH_VERTICES {
+                    return Err(format!("line {}: {}", n + 1, too_many("vertices")));
+                }
                 vertices.push(Vec3::new(xyz[0], xyz[1], xyz[2]) * scale);
                 pending += 1;
             }
@@ -243,6 +281,9 @@ fn parse_stl_ascii(text: &str, scale: Real) -> Result<MeshData, String> {
                         "line {}: a facet needs 3 vertices, got {pending}",
                         n + 1
                     ));
+                }
+                if triangles.len() >= MAX_MESH_TRIANGLES {
+                    return Err(format!("line {}: {}", n + 1, too_many("triangles")));
                 }
                 let i = vertices.len() as u32 - 3;
                 triangles.push([i, i + 1, i + 2]);
@@ -270,6 +311,9 @@ pub fn parse_obj(text: &str, scale: Real) -> Result<MeshData, String> {
                 if xyz.len() != 3 {
                     return Err(format!("line {}: a vertex needs 3 coordinates", n + 1));
                 }
+                if vertices.len() >= MAX_MESH_VERTICES {
+                    return Err(format!("line {}: {}", n + 1, too_many("vertices")));
+                }
                 vertices.push(Vec3::new(xyz[0], xyz[1], xyz[2]) * scale);
             }
             Some("f") => {
@@ -295,6 +339,9 @@ pub fn parse_obj(text: &str, scale: Real) -> Result<MeshData, String> {
                 }
                 if idx.len() < 3 {
                     return Err(format!("line {}: a face needs at least 3 vertices", n + 1));
+                }
+                if triangles.len() + idx.len() - 2 > MAX_MESH_TRIANGLES {
+                    return Err(format!("line {}: {}", n + 1, too_many("triangles")));
                 }
                 for k in 1..idx.len() - 1 {
                     triangles.push([idx[0], idx[k], idx[k + 1]]);
@@ -378,10 +425,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.dae");
         std::fs::write(&path, TRIANGLE_DAE).unwrap();
-        let m = read_mesh(&path, Vec3::new(-2.0, 1.0, 1.0)).unwrap();
+        let m = load_mesh_file(dir.path(), "t.dae", Vec3::new(-2.0, 1.0, 1.0)).unwrap();
         assert_eq!(m.triangles, vec![[0, 2, 1]]);
         assert!((m.vertices[1] - Vec3::new(-0.02, 0.0, 0.005)).norm() < 1e-9);
-        let e = read_mesh(&path, Vec3::new(0.0, 1.0, 1.0)).unwrap_err();
+        let e = load_mesh_file(dir.path(), "t.dae", Vec3::new(0.0, 1.0, 1.0)).unwrap_err();
         assert!(e.contains("non-zero"), "{e}");
     }
 

@@ -54,13 +54,15 @@ pub(super) struct FileOut {
 impl FileOut {
     /// Creates (truncates) `path` and writes the header, the schemas and the channels.
     pub fn create(path: &Path, opts: &RecorderOptions) -> Result<FileOut, LogError> {
-        let file = File::create(path).map_err(|source| LogError::Create {
+        // Written in place (a hard kill leaves the completed chunks recoverable), locked so
+        // that a second writer gets an error instead of corrupting it (crate::files).
+        let file = crate::files::create_locked(path).map_err(|source| LogError::Create {
             path: path.to_path_buf(),
             source,
         })?;
         let werr = |e: mcap::McapError| LogError::Write {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: super::read::describe_error(&e),
         };
         let (compression, level) = match opts.compression {
             Compression::Zstd => (Some(mcap::Compression::Zstd), 1),
@@ -263,12 +265,12 @@ impl Background {
 
 fn run(mut w: McapWriter, rx: Receiver<Batch>, spare: SyncSender<Batch>) -> Result<(), String> {
     while let Ok(mut batch) = rx.recv() {
-        write_batch(&mut w, &batch).map_err(|e| e.to_string())?;
+        write_batch(&mut w, &batch).map_err(|e| super::read::describe_error(&e))?;
         batch.ops.clear();
         batch.data.clear();
         let _ = spare.try_send(batch);
     }
-    w.finish().map_err(|e| e.to_string())?;
+    w.finish().map_err(|e| super::read::describe_error(&e))?;
     w.into_inner()
         .into_inner()
         .map_err(|e| e.error().to_string())?;

@@ -19,6 +19,7 @@
 //! units the file states; [`urdf`] reads URDF files into the same model. Every robot is
 //! loaded through [`load_robot_file`], which picks the reader by the file's kind.
 
+pub mod chain;
 pub mod dh;
 pub mod file;
 pub mod urdf;
@@ -28,7 +29,8 @@ use crate::math::{rot_x, rot_y, rot_z, translation, Axis, Pose, Real, Vec3};
 use std::path::PathBuf;
 
 pub use file::{
-    line_column, load_robot, load_robot_file, parse_robot, parse_robot_in, LoadOptions, ModelError,
+    line_column, load_robot, load_robot_file, parent_dir, parse_robot, parse_robot_in, LoadOptions,
+    ModelError, Numbers, MAX_JOINTS,
 };
 
 /// What a joint does to its frame: a rotation about, or a translation along, one of the
@@ -173,13 +175,22 @@ pub struct Joint {
     pub after: Pose,
     /// Position limits (rad or m).
     pub limits: Range,
-    /// Maximum speed (rad/s or m/s).
+    /// Maximum speed (rad/s or m/s); 0 when the robot file gives none (a file meant for
+    /// kinematics only: motion commands then refuse to move, naming the joint).
     pub max_velocity: Real,
-    /// Maximum acceleration (rad/s² or m/s²).
+    /// Maximum acceleration (rad/s² or m/s²); 0 when the robot file gives none.
     pub max_acceleration: Real,
     /// Maximum jerk (rad/s³ or m/s³), where the robot file gives one (a URDF 1.2 `jerk`, a
     /// TOML `max_jerk`); `None`: the motion profile's own setting applies.
     pub max_jerk: Option<Real>,
+}
+
+impl Joint {
+    /// Whether the robot file gave this joint a speed and an acceleration limit (needed for
+    /// motions, not for kinematics).
+    pub fn has_motion_limits(&self) -> bool {
+        self.max_velocity > 0.0 && self.max_acceleration > 0.0
+    }
 }
 
 /// Names accepted for `[robot] ik = "..."`: the closed-form structures, or `numeric` to
@@ -236,6 +247,10 @@ pub struct RobotModel {
     /// Collision geometry data from the optional `[collision]` table (plain numbers; the
     /// world layer builds shapes from it).
     pub collision: CollisionSpec,
+    /// The joint table compiled for forward kinematics on first use ([`chain`]); build a
+    /// model with `ChainCache::default()` here. A model is not changed once it is used: to
+    /// vary one, clone it (a clone compiles afresh) and change the clone before using it.
+    pub compiled: chain::ChainCache,
     /// What the robot looks like, for drawing only (a URDF's `<visual>` elements); empty for
     /// robots whose file describes none, which are drawn from their collision shapes.
     pub visuals: Visuals,
@@ -338,6 +353,11 @@ impl CollisionSpec {
 pub const DEFAULT_LINK_RADIUS: Real = 0.04;
 
 impl RobotModel {
+    /// The joint table in the compiled form forward kinematics evaluates (built once).
+    pub fn compiled_chain(&self) -> &chain::CompiledChain {
+        self.compiled.get(self)
+    }
+
     /// Number of joints (degrees of freedom).
     pub fn dof(&self) -> usize {
         self.joints.len()

@@ -64,7 +64,7 @@ use super::{
     CollisionSpec, Joint, MeshSource, Motion, Range, RobotModel, VisualShape, Visuals,
     DEFAULT_VISUAL_RGBA,
 };
-use crate::geometry::{mesh, PlacedShape, Shape};
+use crate::geometry::{check_pose, mesh, PlacedShape, Shape, MAX_COORDINATE};
 use crate::math::{
     pose_from_parts, rotation_from_ypr, translation, Axis, Pose, Real, Rotation, Vec3, PI,
 };
@@ -83,13 +83,26 @@ pub const DEFAULT_PRISMATIC_VELOCITY: Real = 0.5;
 /// `robots/ur5.toml` and UR's ROS description.
 pub const DEFAULT_ACCELERATION_TIME: Real = 1.0;
 
+/// Where a mesh name was found ([`Ctx::locate`]).
+enum Located {
+    /// `name` inside the allowed directory `dir`.
+    At { dir: PathBuf, name: String },
+    /// Nowhere it may be.
+    Missing,
+    /// The path rule refuses it (why).
+    Refused(String),
+}
+
 /// Reads a URDF file into a robot model (see the module doc).
 pub fn load_urdf(path: &Path, opts: &LoadOptions) -> Result<RobotModel, ModelError> {
     let origin = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| ModelError::Io {
-        path: origin.clone(),
-        message: e.to_string(),
-    })?;
+    let bytes =
+        crate::files::read_regular(path, crate::files::MAX_TEXT_FILE_BYTES).map_err(|e| {
+            ModelError::Io {
+                path: origin.clone(),
+                message: e.to_string(),
+            }
+        })?;
     let text = std::str::from_utf8(&bytes).map_err(|e| ModelError::File {
         path: origin.clone(),
         message: format!(
@@ -97,7 +110,7 @@ pub fn load_urdf(path: &Path, opts: &LoadOptions) -> Result<RobotModel, ModelErr
             e.valid_up_to()
         ),
     })?;
-    let mut model = parse_urdf(text, &origin, path.parent(), opts)?;
+    let mut model = parse_urdf(text, &origin, Some(super::file::parent_dir(path)), opts)?;
     model.path = Some(path.to_path_buf());
     Ok(model)
 }
@@ -348,7 +361,8 @@ fn check_xml(text: &str, origin: &str) -> Result<(Index, String), ModelError> {
                 let Some(a) = e.attributes().find(|a| a.name() == attr) else {
                     continue;
                 };
-                if let Err(why) = check_numbers(a.value(), count) {
+                // `effort` is not used; every other number is bounded like a coordinate.
+                if let Err(why) = check_numbers(a.value(), count, attr != "effort") {
                     return Err(at(
                         doc.text_pos_at(a.range().start),
                         format!(
@@ -373,7 +387,7 @@ fn escape(v: &str) -> String {
 }
 
 /// Checks an attribute's numbers: the right count, each a finite number.
-fn check_numbers(value: &str, count: Count) -> Result<(), String> {
+fn check_numbers(value: &str, count: Count, bounded: bool) -> Result<(), String> {
     let want = match count {
         Count::One => 1,
         Count::Three => 3,
@@ -389,7 +403,12 @@ fn check_numbers(value: &str, count: Count) -> Result<(), String> {
     }
     for w in words {
         match w.parse::<Real>() {
-            Ok(x) if x.is_finite() => {}
+            Ok(x) if x.is_finite() && (!bounded || x.abs() <= MAX_COORDINATE) => {}
+            Ok(x) if x.is_finite() => {
+                return Err(format!(
+                    "{x} is beyond ±{MAX_COORDINATE:e} (robosim's bound on every length, and on every other number it reads)"
+                ))
+            }
             Ok(x) => return Err(format!("{x} is not a finite number")),
             Err(_) => return Err(format!("{w:?} is not a number")),
         }
@@ -671,6 +690,16 @@ impl Ctx<'_> {
                 leaf_names()
             )));
         }
+        let moving = path
+            .iter()
+            .filter(|&&j| moves(&robot.joints[j].joint_type))
+            .count();
+        if moving > super::MAX_JOINTS {
+            return Err(self.robot_err(format!(
+                "the chain from {root_name:?} to {tip_name:?} has {moving} moving joints; a robot may have at most {}",
+                super::MAX_JOINTS
+            )));
+        }
         let on_path: Vec<bool> = {
             let mut v = vec![false; robot.joints.len()];
             for &j in &path {
@@ -737,6 +766,12 @@ impl Ctx<'_> {
         if let (Some(last), Some((Body::Link(_), tip_pose))) = (joints.last_mut(), placed[tip]) {
             last.after = tip_pose;
         }
+        // The chain's constants, as composed from the origins: the world's bound on poses.
+        check_pose(&base, "the pose of the first joint").map_err(|e| self.robot_err(e))?;
+        for j in &joints {
+            check_pose(&j.after, "the pose after the joint")
+                .map_err(|e| self.joint_err(&j.name, e))?;
+        }
 
         // Shapes: collision per link body, visuals per body.
         let mut collision = CollisionSpec::default();
@@ -752,6 +787,9 @@ impl Ctx<'_> {
                 let Some((shape, _, file)) = self.shape(&link.name, &c.geometry, true)? else {
                     continue;
                 };
+                let frame_from_shape = body_from_link * pose_of(&c.origin);
+                check_pose(&frame_from_shape, "collision origin")
+                    .map_err(|e| self.link_err(&link.name, e))?;
                 collision.link_shapes.resize(n, Vec::new());
                 if let (Some(file), urdf_rs::Geometry::Mesh { scale, .. }) = (file, &c.geometry) {
                     collision.mesh_sources.push(MeshSource {
@@ -762,7 +800,7 @@ impl Ctx<'_> {
                     });
                 }
                 collision.link_shapes[i].push(PlacedShape {
-                    frame_from_shape: body_from_link * pose_of(&c.origin),
+                    frame_from_shape,
                     shape,
                 });
             }
@@ -775,9 +813,12 @@ impl Ctx<'_> {
                     continue;
                 };
                 let rgba = self.material_rgba(v.material.as_ref()).or(mesh_rgba);
+                let frame_from_shape = body_from_link * pose_of(&v.origin);
+                check_pose(&frame_from_shape, "visual origin")
+                    .map_err(|e| self.link_err(&link.name, e))?;
                 let vs = VisualShape {
                     placed: PlacedShape {
-                        frame_from_shape: body_from_link * pose_of(&v.origin),
+                        frame_from_shape,
                         shape,
                     },
                     rgba: rgba.unwrap_or(DEFAULT_VISUAL_RGBA),
@@ -817,6 +858,7 @@ impl Ctx<'_> {
             ik: None,
             path: None,
             collision,
+            compiled: Default::default(),
             visuals,
             warnings: std::mem::take(&mut self.warnings),
         })
@@ -1016,38 +1058,46 @@ impl Ctx<'_> {
                 }
                 let scale = scale.map(|s| Vec3::from(*s)).unwrap_or(Vec3::repeat(1.0));
                 let what = if collision { "collision" } else { "visual" };
-                let Some(path) = self.resolve(filename) else {
-                    self.warnings.push(format!(
-                        "{}: link {link:?}: {what} mesh {filename} not found ({}): the link keeps no shape for it",
-                        self.origin,
-                        self.searched(filename)
-                    ));
-                    return Ok(None);
-                };
-                match mesh::read_mesh(&path, scale) {
-                    Ok(m) => {
-                        return Ok(Some((
-                            Shape::Mesh {
-                                vertices: m.vertices,
-                                triangles: m.triangles,
-                            },
-                            m.rgba,
-                            Some(path),
-                        )))
-                    }
-                    Err(e) if collision => {
-                        return Err(self.link_err(link, format!("collision {e}")));
-                    }
-                    Err(e) => {
+                let (dir, name) = match self.locate(filename) {
+                    Located::At { dir, name } => (dir, name),
+                    Located::Missing => {
                         self.warnings.push(format!(
-                            "{}: link {link:?}: visual {e}: it is not drawn",
-                            self.origin
+                            "{}: link {link:?}: {what} mesh {filename} not found ({}): the link keeps no shape for it",
+                            self.origin,
+                            self.searched(filename)
                         ));
                         return Ok(None);
                     }
-                }
+                    Located::Refused(why) => {
+                        let e = format!("mesh {filename} refused: {why}");
+                        return self.unreadable(link, collision, e);
+                    }
+                };
+                return match mesh::load_mesh_file(&dir, &name, scale) {
+                    Ok(m) => {
+                        let shape = Shape::Mesh {
+                            vertices: m.vertices,
+                            triangles: m.triangles,
+                        };
+                        // The one check of every shape entering the world (mesh caps,
+                        // vertices finite and within ±1000 km).
+                        match shape.validate() {
+                            Ok(()) => Ok(Some((shape, m.rgba, Some(dir.join(name))))),
+                            Err(e) => {
+                                self.unreadable(link, collision, format!("mesh {filename}: {e}"))
+                            }
+                        }
+                    }
+                    Err(e) => self.unreadable(link, collision, e),
+                };
             }
         };
+        shape.validate().map_err(|e| {
+            self.link_err(
+                link,
+                format!("{}: {e}", if collision { "collision" } else { "visual" }),
+            )
+        })?;
         Ok(Some((shape, None, None)))
     }
 
@@ -1065,52 +1115,99 @@ impl Ctx<'_> {
         Some(c.map(|x| x.clamp(0.0, 1.0) as f32))
     }
 
-    /// Where a `package://` name may live: the package paths, then the URDF's ancestors.
-    fn package_roots(&self) -> Vec<PathBuf> {
-        let mut roots: Vec<PathBuf> = self.opts.package_paths.clone();
-        if let Some(dir) = self.dir {
-            let start = if dir.as_os_str().is_empty() {
-                Path::new(".")
-            } else {
-                dir
-            };
-            let absolute = start.canonicalize().unwrap_or_else(|_| start.to_path_buf());
-            roots.extend(absolute.ancestors().map(Path::to_path_buf));
+    /// A mesh that was found but cannot be used (refused by the path rule, unreadable, not
+    /// a mesh, beyond the caps): an error for a collision mesh, a warning for a visual one.
+    #[allow(clippy::type_complexity)]
+    fn unreadable(
+        &mut self,
+        link: &str,
+        collision: bool,
+        e: String,
+    ) -> Result<Option<(Shape, Option<[f32; 4]>, Option<PathBuf>)>, ModelError> {
+        if collision {
+            return Err(self.link_err(link, format!("collision {e}")));
         }
-        roots
+        self.warnings.push(format!(
+            "{}: link {link:?}: visual {e}: it is not drawn",
+            self.origin
+        ));
+        Ok(None)
     }
 
-    /// The file a mesh name refers to, if it exists.
-    fn resolve(&self, filename: &str) -> Option<PathBuf> {
+    /// Where a mesh name lives, by the path rule of [`crate::files`]: a `package://NAME/path`
+    /// inside the package's directory (a package path's `NAME` subdirectory, a package path
+    /// named `NAME`, or the URDF's own ancestor named `NAME`); any other name (`file://`
+    /// or plain) relative and inside the URDF file's directory. Never `..`, an absolute
+    /// path, or a symbolic link out of that directory.
+    fn locate(&self, filename: &str) -> Located {
+        let refused = |e: String| Located::Refused(e);
         if let Some(rest) = filename.strip_prefix("package://") {
-            let (package, file) = rest.split_once('/')?;
-            if file.split('/').any(|c| c == "..") {
-                return None;
+            let Some((package, file)) = rest.split_once('/') else {
+                return refused("a package:// name is package://PACKAGE/path".into());
+            };
+            if let Err(e) = crate::files::check_name(package).and(crate::files::check_name(file)) {
+                return refused(e);
             }
-            for root in self.package_roots() {
-                let inside = root.join(package).join(file);
-                if inside.is_file() {
-                    return Some(inside);
-                }
-                if root.file_name().is_some_and(|n| n == package) {
-                    let here = root.join(file);
-                    if here.is_file() {
-                        return Some(here);
+            for dir in self.package_dirs(package) {
+                match crate::files::resolve(&dir, file, crate::files::Access::Read) {
+                    Ok(_) => {
+                        return Located::At {
+                            dir,
+                            name: file.to_string(),
+                        }
                     }
+                    Err(e) if e.starts_with("no file") => continue,
+                    Err(e) => return refused(e),
                 }
             }
-            return None;
+            return Located::Missing;
         }
         let plain = filename.strip_prefix("file://").unwrap_or(filename);
-        let p = Path::new(plain);
-        let p = match (p.is_absolute(), self.dir) {
-            (true, _) | (false, None) => p.to_path_buf(),
-            (false, Some(d)) => d.join(p),
+        let Some(dir) = self.dir else {
+            return refused(
+                "a URDF given as text has no directory to find its mesh files in".into(),
+            );
         };
-        p.is_file().then_some(p)
+        match crate::files::resolve(dir, plain, crate::files::Access::Read) {
+            Ok(_) => Located::At {
+                dir: dir.to_path_buf(),
+                name: plain.to_string(),
+            },
+            Err(e) if e.starts_with("no file") => Located::Missing,
+            Err(e) => refused(format!(
+                "{e} (mesh names are relative to the URDF file, or package://)"
+            )),
+        }
     }
 
-    /// Where [`Ctx::resolve`] looked, for the warning.
+    /// The directories package `NAME` may be: each package path's `NAME` subdirectory (or
+    /// the package path itself when it is named `NAME`), then the URDF file's own ancestor
+    /// named `NAME` (a URDF inside its package finds its meshes without a package path).
+    fn package_dirs(&self, package: &str) -> Vec<PathBuf> {
+        let mut dirs = Vec::new();
+        for root in &self.opts.package_paths {
+            let inside = root.join(package);
+            if inside.is_dir() {
+                dirs.push(inside);
+            }
+            if root.file_name().is_some_and(|n| n == package) {
+                dirs.push(root.clone());
+            }
+        }
+        if let Some(dir) = self.dir {
+            if let Ok(absolute) = dir.canonicalize() {
+                dirs.extend(
+                    absolute
+                        .ancestors()
+                        .filter(|a| a.file_name().is_some_and(|n| n == package))
+                        .map(Path::to_path_buf),
+                );
+            }
+        }
+        dirs
+    }
+
+    /// Where [`Ctx::locate`] looked, for the warning.
     fn searched(&self, filename: &str) -> String {
         if filename.starts_with("package://") {
             let paths = &self.opts.package_paths;

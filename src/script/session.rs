@@ -23,6 +23,9 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::atomic::Ordering;
 
+/// Error messages of motion commands start with one of these.
+const MOTION_COMMANDS: [&str; 3] = ["move_", "jog_", "undo"];
+
 /// Name of typed input in error messages.
 pub const INPUT_ORIGIN: &str = "input";
 
@@ -32,7 +35,8 @@ pub struct LineOutcome {
     /// The value of the input, for display (`None` for `()`, and for inputs that moved or
     /// taught: those show the status line instead of their move report).
     pub value: Option<String>,
-    /// The robot moved.
+    /// A motion command ran (the robot moved, or was already at the target): the REPL shows
+    /// the status line.
     pub moved: bool,
     /// Points taught by the input: (name, was already taught before).
     pub taught: Vec<(String, bool)>,
@@ -60,12 +64,16 @@ pub struct Session {
     scope: Scope<'static>,
     functions: AST,
     limits: Limits,
+    /// What `print` and `debug` wrote in the current input (the output limit is per input).
+    budget: Rc<super::OutputBudget>,
     opts: ScriptOptions,
     /// Point names the journal knows of.
     known_points: Vec<String>,
     settings: Option<Settings>,
     /// The points text at the last save or load (what Ctrl-D compares against).
     saved_points: String,
+    /// The last input failed in a motion ([`Session::failed_motion`]).
+    failed_motion: bool,
 }
 
 impl Session {
@@ -79,7 +87,9 @@ impl Session {
             column: None,
             message,
         };
-        let (engine, cell, journal) = super::build_engine(Some(dir.to_path_buf()), opts, print);
+        opts.check().map_err(plain)?;
+        let (engine, cell, journal, budget) =
+            super::build_engine_with_budget(Some(dir.to_path_buf()), None, opts, print);
         {
             let mut g = cell.borrow_mut();
             g.origin = "robosim repl".into();
@@ -99,6 +109,9 @@ impl Session {
                 g.start_log(rec).map_err(|e| plain(e.to_string()))?;
             }
         }
+        // A teach session starts its robot where a first jog works: the robot file's `home`
+        // unless it is singular (see `regular_start`).
+        cell.borrow_mut().regular_start = true;
         if opts.robot.is_some() {
             teach::ensure_controller(&cell).map_err(|e| plain(e.to_string()))?;
         }
@@ -112,10 +125,12 @@ impl Session {
             limits: Limits {
                 max_operations: opts.max_operations,
             },
+            budget,
             opts: opts.clone(),
             known_points: Vec::new(),
             settings: None,
             saved_points: String::new(),
+            failed_motion: false,
         };
         s.observe();
         Ok(s)
@@ -124,17 +139,18 @@ impl Session {
     /// Runs one input (one or more lines). Errors carry positions inside `src`.
     pub fn eval(&mut self, src: &str) -> Result<LineOutcome, ScriptError> {
         interrupt_flag().store(false, Ordering::Relaxed);
+        self.budget.used.set(0);
         let start = self.journal.borrow().entries.len();
-        let (motions, teaches) = {
+        let (motions, teaches, errors, started) = {
             let j = self.journal.borrow();
-            (j.motions, j.teaches)
+            (j.motions, j.teaches, j.errors, j.started)
         };
         let before = self.known_points.clone();
         let result = self.run(src);
         let controller_replaced = self.observe();
         self.after_input(src, start, controller_replaced, result.is_ok());
         let j = self.journal.borrow();
-        let moved = j.motions > motions;
+        let moved = j.motions > motions || j.started > started;
         let mut seen = before;
         let mut taught: Vec<(String, bool)> = Vec::new();
         for e in &j.entries[start.min(j.entries.len())..] {
@@ -144,7 +160,14 @@ impl Session {
             }
         }
         let did = moved || j.teaches > teaches;
+        let motion_error = j.errors > errors;
         drop(j);
+        self.failed_motion = match &result {
+            Ok(_) => false,
+            Err(e) => {
+                moved || motion_error || MOTION_COMMANDS.iter().any(|c| e.message.starts_with(c))
+            }
+        };
         let value = result?;
         Ok(LineOutcome {
             value: if did { None } else { value },
@@ -165,7 +188,10 @@ impl Session {
         let value = self
             .engine
             .eval_ast_with_scope::<Dynamic>(&mut self.scope, &combined)
-            .map_err(|e| error::from_eval(&e, INPUT_ORIGIN, &self.engine, &self.limits))?;
+            .map_err(|e| {
+                let hints = bindings::hints(&self.cell, src);
+                error::from_eval(&e, INPUT_ORIGIN, &self.engine, &self.limits, &hints)
+            })?;
         Ok(self.display(value))
     }
 
@@ -185,6 +211,10 @@ impl Session {
             {
                 return None;
             }
+            // where(): degrees and millimetres like the status line (the map keeps radians).
+            if let Some(line) = self.where_line(&m) {
+                return Some(line);
+            }
         }
         let mut scope = Scope::new();
         scope.push_dynamic("__value", v.clone());
@@ -192,6 +222,27 @@ impl Session {
             .eval_with_scope::<String>(&mut scope, "`${__value}`")
             .ok()
             .or_else(|| Some(v.to_string()))
+    }
+
+    /// The map `where()` returns, as a line for people; `None` for other maps.
+    fn where_line(&self, m: &rhai::Map) -> Option<String> {
+        if m.len() != 4 {
+            return None;
+        }
+        let q = m.get("joints")?.read_lock::<rhai::Array>()?.clone();
+        let q: Vec<Real> = q.iter().map(|v| v.as_float().ok()).collect::<Option<_>>()?;
+        let tcp = *m.get("tcp")?.read_lock::<Pose>()?;
+        let config = m.get("config")?.clone().into_string().ok()?;
+        let time = m.get("time")?.as_float().ok()?;
+        let g = self.cell.try_borrow().ok()?;
+        let c = g.controller_ref()?;
+        (c.model().dof() == q.len()).then(|| teach::state_line(c, &q, &tcp, &config, time))
+    }
+
+    /// Whether the last input failed in (or at the start of) a motion: the REPL then shows
+    /// where the robot is.
+    pub fn failed_motion(&self) -> bool {
+        self.failed_motion
     }
 
     /// Puts a journal observer on the current controller if it has none (a new robot);
@@ -215,7 +266,11 @@ impl Session {
         self.token = Some(token);
         let mut j = self.journal.borrow_mut();
         j.watch(c);
-        j.entries.push(Entry::Robot { name, bare });
+        j.entries.push(Entry::Robot {
+            name,
+            bare,
+            robot: journal::RobotInfo::of(c),
+        });
         self.known_points = c.points().iter().map(|p| p.name.clone()).collect();
         self.saved_points = c.points_text();
         self.settings = Some(settings_of(c));
@@ -299,7 +354,7 @@ impl Session {
         }
         let appeared = names.iter().any(|n| !expected.contains(n));
         if appeared || (ok && src.contains("load_points")) {
-            j.entries.push(Entry::LoadPoints(c.points_text()));
+            j.entries.push(load_entry(c));
         } else {
             for n in expected.iter().filter(|n| !names.contains(n)) {
                 j.entries.push(Entry::Delete(n.clone()));
@@ -430,7 +485,7 @@ impl Session {
         let mut j = self.journal.borrow_mut();
         j.entries
             .push(Entry::Typed(format!("load points file {}", path.display())));
-        j.entries.push(Entry::LoadPoints(c.points_text()));
+        j.entries.push(load_entry(c));
         drop(j);
         g.log_points();
         Ok(n)
@@ -548,6 +603,18 @@ impl Session {
         v.sort();
         v.dedup_by(|a, b| a.0 == b.0);
         v
+    }
+}
+
+/// The journal entry of points just loaded: the file's text and the points.
+fn load_entry(c: &crate::controller::Controller) -> Entry {
+    Entry::LoadPoints {
+        text: c.points_text(),
+        points: c
+            .points()
+            .iter()
+            .map(|p| (p.name.clone(), p.joints.clone()))
+            .collect(),
     }
 }
 

@@ -25,7 +25,7 @@ pub use config::{abb_quadrant, kuka_turn, turn_of, Config, Elbow, Shoulder, Wris
 pub use geometry::ZeroGeometry;
 pub use numeric::{ik_numeric, NumericIk, NumericIkData, NumericIkOptions};
 
-use crate::math::{Real, Vec3};
+use crate::math::{fmt_fixed, Real, Vec3};
 
 /// One IK solution.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -129,26 +129,32 @@ impl Structure {
     }
 }
 
+/// How far (m) forward kinematics of a closed-form solution may miss its target's
+/// position: 1 µm. No solution that misses by more is returned.
+pub const IK_POSITION_TOLERANCE: Real = 1e-6;
+/// How far each element of the rotation matrix may miss (≈ rad): 1e-6.
+pub const IK_ORIENTATION_TOLERANCE: Real = 1e-6;
+
 /// Why an analytic IK has no solution.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IkError {
-    #[error("target is {:.1} mm beyond the reach of {robot} (max {:.2} m)", .distance * 1e3, .reach)]
+    #[error("target is {} mm beyond the reach of {robot} (max {} mm)", fmt_fixed(.distance * 1e3, 1), fmt_fixed(.reach * 1e3, 1))]
     BeyondReach {
         robot: String,
         distance: Real,
         reach: Real,
     },
-    #[error("target is {:.1} mm inside the inner boundary of the workspace of {robot} (min {:.2} m)", .distance * 1e3, .min)]
+    #[error("target is {} mm inside the inner boundary of the workspace of {robot} (min {} mm)", fmt_fixed(.distance * 1e3, 1), fmt_fixed(.min * 1e3, 1))]
     InsideInnerBoundary {
         robot: String,
         distance: Real,
         min: Real,
     },
-    #[error("target is {:.1} mm off the plane of {robot} (a planar arm cannot leave it)", .distance * 1e3)]
+    #[error("target is {} mm off the plane of {robot} (a planar arm cannot leave it)", fmt_fixed(.distance * 1e3, 1))]
     OffPlane { robot: String, distance: Real },
     #[error("target orientation is {:.2}° away from a rotation about the plane normal of {robot} (a planar arm cannot tilt)", .angle.to_degrees())]
     OrientationOffPlane { robot: String, angle: Real },
-    #[error("target is {:.1} mm too close to axis 1 of {robot}: the {what} keeps {:.1} mm from it", .distance * 1e3, .offset * 1e3)]
+    #[error("target is {} mm too close to axis 1 of {robot}: the {what} keeps {} mm from it", fmt_fixed(.distance * 1e3, 1), fmt_fixed(.offset * 1e3, 1))]
     InsideShoulderOffset {
         robot: String,
         distance: Real,
@@ -157,6 +163,12 @@ pub enum IkError {
     },
     #[error("target orientation cannot be reached by the wrist of {robot} (misses by {:.3}°)", .angle.to_degrees())]
     OrientationUnreachable { robot: String, angle: Real },
+    #[error("{robot}: {message}")]
+    InvalidTarget { robot: String, message: String },
+    /// Every candidate of the closed form missed the target (a numerical breakdown): no
+    /// wrong answer is returned.
+    #[error("{robot}: no closed-form solution reproduces the target (forward kinematics misses it by {} times the tolerance of 1 µm / 1e-6)", crate::math::fmt_real(*.residual))]
+    Unverified { robot: String, residual: Real },
     #[error("{robot} has no closed-form IK (structure {structure}); use the numeric solver")]
     NoClosedForm {
         robot: String,

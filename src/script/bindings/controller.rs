@@ -54,14 +54,23 @@ pub struct Cell {
     pub log_rate: RecordRate,
     /// The program's name, for the recording's metadata.
     pub origin: String,
+    /// Where warnings go (see [`super::advice`]).
+    pub warn: super::advice::Warn,
+    /// New controllers start in a regular configuration instead of the robot file's default
+    /// ([`crate::kinematics::singularity::regular_start`]): set by the REPL.
+    pub regular_start: bool,
+    /// The program's simulated-time limit (s), given to every controller it creates.
+    pub max_sim_time: Real,
 }
 
 pub type SharedCell = Rc<RefCell<Cell>>;
 
 impl Cell {
     pub fn new(files: Rc<RobotFiles>, program_dir: Option<PathBuf>) -> SharedCell {
+        let mut clock = crate::cell::Cell::new();
+        let _ = clock.set_time_limit(crate::script::DEFAULT_MAX_SIM_TIME);
         Rc::new(RefCell::new(Cell {
-            cell: crate::cell::Cell::new(),
+            cell: clock,
             current: None,
             main_robot: None,
             main_from_use: false,
@@ -76,7 +85,17 @@ impl Cell {
             robot_file: String::new(),
             log_rate: RecordRate::default(),
             origin: String::new(),
+            warn: Rc::new(|_| {}),
+            regular_start: false,
+            max_sim_time: crate::script::DEFAULT_MAX_SIM_TIME,
         }))
+    }
+
+    /// Sets the program's simulated-time limit (s): for the cell's clock (waits of any
+    /// kind) and for every controller created from now on (moves, `wait`).
+    pub fn set_max_sim_time(&mut self, seconds: Real) {
+        self.max_sim_time = seconds;
+        let _ = self.cell.set_time_limit(seconds);
     }
 
     /// The controller of the robot the running code addresses (the main program's robot is
@@ -142,6 +161,14 @@ impl Cell {
         }
         let name = model.name.clone();
         let mut c = Controller::new(model);
+        if self.regular_start {
+            let (_, q) = crate::kinematics::singularity::regular_start(
+                c.model(),
+                crate::controller::SINGULARITY_WARNING,
+            );
+            lift(c.place_at(&q))?;
+        }
+        lift(c.set_time_limit(self.max_sim_time))?;
         let fresh_world = self.cell.robots().is_empty();
         if fresh_world {
             if let Some(scene) = &self.files.scene {
@@ -346,46 +373,33 @@ impl Cell {
         }
     }
 
-    /// A recording file next to the program, by bare name ending in `.mcap`.
-    fn log_file(&self, name: &str) -> Fallible<PathBuf> {
+    /// A file of the program's directory, resolved by the one rule of [`crate::files`]
+    /// (relative, inside the directory, no link out, regular files), with extension `ext`.
+    /// `what` names the file in errors (`points file`, `recording file`, `scene file`).
+    pub(super) fn program_path(
+        &self,
+        name: &str,
+        ext: &str,
+        what: &str,
+        access: crate::files::Access,
+    ) -> Fallible<PathBuf> {
         let Some(dir) = &self.program_dir else {
-            return Err(fail(
-                "start_log can only be used by a program run from a file",
-            ));
-        };
-        let ok = !name.is_empty()
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
-            && !name.starts_with('.')
-            && name.ends_with(".mcap");
-        if !ok {
             return Err(fail(format!(
-                "recording file {name:?} refused: give a bare file name ending in .mcap (letters, digits, '.', '_', '-'); it lives next to the program"
+                "{what}s can only be used by a program run from a file"
             )));
-        }
-        Ok(dir.join(name))
-    }
-
-    /// A file next to the program, by bare name.
-    pub(super) fn program_file(&self, name: &str) -> Fallible<PathBuf> {
-        let Some(dir) = &self.program_dir else {
-            return Err(fail(
-                "points files can only be used by a program run from a file",
-            ));
         };
-        let ok = !name.is_empty()
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
-            && !name.starts_with('.')
-            && name.ends_with(".toml");
-        if !ok {
-            return Err(fail(format!(
-                "points file {name:?} refused: give a bare file name ending in .toml (letters, digits, '.', '_', '-'); it lives next to the program"
-            )));
+        let refused = |why: String| {
+            fail(format!(
+                "{what} {name:?} refused: {why}; give a name ending in .{ext}, relative to the program's directory"
+            ))
+        };
+        let has_ext = std::path::Path::new(name)
+            .extension()
+            .is_some_and(|e| e == ext);
+        if !has_ext {
+            return Err(refused(format!("it does not end in .{ext}")));
         }
-        Ok(dir.join(name))
+        crate::files::resolve(dir, name, access).map_err(refused)
     }
 }
 
@@ -594,9 +608,13 @@ macro_rules! with_controller {
             let mut guard = $cell
                 .try_borrow_mut()
                 .map_err(|_| $crate::script::bindings::fail("controller busy"))?;
-            let $c = guard.controller()?;
-            #[allow(clippy::redundant_closure_call)]
-            (|| $body)()
+            let result = (|| -> $crate::script::bindings::Fallible<_> {
+                let $c = guard.controller()?;
+                $body
+            })();
+            // The controller's notes (implausible values, a tool without shapes) as warnings.
+            $crate::script::bindings::advice::tell(&mut guard);
+            result
         };
         // Motion the command planned (a blend completed, a move) runs on the cell's clock.
         $crate::script::bindings::tasks::settle(&$cell, None)?;
@@ -608,6 +626,39 @@ pub(crate) use with_controller;
 /// The script line of a native call (0 if unknown).
 pub(super) fn line_of(ctx: &NativeCallContext) -> u32 {
     ctx.call_position().line().unwrap_or(0) as u32
+}
+
+/// Cycles of a wait queued at a time in deferred mode (40 s at the default cycle): a long
+/// wait is queued and delivered part by part, so the outbox never holds more.
+const WAIT_PART: usize = 10_000;
+
+/// [`Controller::wait`] on the cell's clock: the cycles are queued in parts of
+/// [`WAIT_PART`], each delivered before the next is queued; the last part and the end event
+/// are queued together, as one short wait would be (the recording is the same).
+fn wait_in_parts(c: &SharedCell, ctx: &NativeCallContext, seconds: Real) -> Fallible<()> {
+    // The cell's clock runs with the call's context after each part, so interrupt handlers
+    // and path triggers see the wait's line (as after a short wait).
+    let on = |f: &mut dyn FnMut(&mut Controller) -> Fallible<()>| -> Fallible<()> {
+        let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+        f(g.controller()?)
+    };
+    let mut n = 0;
+    on(&mut |ctl| {
+        n = lift(ctl.wait_begin(seconds))?;
+        Ok(())
+    })?;
+    tasks::settle(c, Some(ctx))?;
+    let mut done = 0;
+    while n - done > WAIT_PART {
+        on(&mut |ctl| lift(ctl.wait_cycles(done, WAIT_PART, n)))?;
+        done += WAIT_PART;
+        tasks::settle(c, Some(ctx))?;
+    }
+    on(&mut |ctl| {
+        lift(ctl.wait_cycles(done, n - done, n))?;
+        ctl.wait_end(n);
+        Ok(())
+    })
 }
 
 /// The script position of a native call, as the controller's plain [`Origin`].
@@ -646,6 +697,8 @@ macro_rules! with_controller_at {
             let r: Result<_, Box<rhai::EvalAltResult>> =
                 (|$c: &mut $crate::controller::Controller| $body)(&mut *ctl);
             ctl.set_origin(None);
+            // The controller's notes (implausible values, a tool without shapes) as warnings.
+            $crate::script::bindings::advice::tell(&mut guard);
             (log, r)
         };
         // What the command queued (its events, a blend completed) reaches the recording on
@@ -685,7 +738,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     engine.register_fn("start_log", move |file: &str| -> Fallible<()> {
         flush_main(&c)?;
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.log_file(file)?;
+        let path = g.program_path(file, "mcap", "recording file", crate::files::Access::Write)?;
         let opts = RecorderOptions {
             rate: g.log_rate,
             ..Default::default()
@@ -865,9 +918,16 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
                 let task = g.robot_name()?;
                 let ctl = g.controller()?;
                 ctl.set_origin(Some(origin_of(&ctx)));
-                let r = ctl.wait(s);
-                ctl.set_origin(None);
-                lift(r)?;
+                let r = if ctl.is_deferred() {
+                    drop(g);
+                    let r = wait_in_parts(&c, &ctx, s);
+                    g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+                    r
+                } else {
+                    lift(ctl.wait(s))
+                };
+                g.controller()?.set_origin(None);
+                r?;
                 g.cell.record(
                     &task,
                     Step::Wait {
@@ -877,6 +937,35 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
                 );
             }
             tasks::settle(&c, Some(&ctx))
+        },
+    );
+    let c = cell.clone();
+    engine.register_fn("sim_time_limit", move || -> Fallible<Real> {
+        let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
+        Ok(g.controller_ref()
+            .map(|ctl| ctl.time_limit())
+            .unwrap_or(g.max_sim_time))
+    });
+    let c = cell.clone();
+    reg!(
+        engine,
+        "set_sim_time_limit",
+        ["seconds: number", "()"],
+        move |s: Dynamic| -> Fallible<()> {
+            let s = num(&s, "set_sim_time_limit: seconds")?;
+            let max = c
+                .try_borrow()
+                .map_err(|_| fail("controller busy"))?
+                .max_sim_time;
+            if s > max {
+                return Err(fail(format!(
+                    "set_sim_time_limit({s} s): a program may lower its simulated-time limit, not raise it above {max} s (robosim run --max-sim-time)"
+                )));
+            }
+            with_controller!(c, |ctl| lift(ctl.set_time_limit(s)))?;
+            // The cell's clock (signal waits, tasks) stops there too.
+            let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
+            lift(g.cell.set_time_limit(s))
         },
     );
     let c = cell.clone();
@@ -1084,16 +1173,16 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     let c = cell.clone();
     engine.register_fn("save_points", move |file: &str| -> Fallible<()> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
+        let path = g.program_path(file, "toml", "points file", crate::files::Access::Write)?;
         let text = g.controller()?.points_text();
-        std::fs::write(&path, text)
+        crate::files::write_atomic(&path, text.as_bytes())
             .map_err(|e| fail(format!("{}: cannot write points file: {e}", path.display())))
     });
     let c = cell;
     engine.register_fn("load_points", move |file: &str| -> Fallible<rhai::INT> {
         let mut g = c.try_borrow_mut().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
-        let text = std::fs::read_to_string(&path)
+        let path = g.program_path(file, "toml", "points file", crate::files::Access::Read)?;
+        let text = crate::files::read_text(&path)
             .map_err(|e| fail(format!("{}: cannot read points file: {e}", path.display())))?;
         let n = lift(
             g.controller()?
@@ -1366,9 +1455,12 @@ fn run_move_inner(
                         };
                         g.cell.record(&task, step);
                     }
+                    // The controller's notes (implausible values, a tool without shapes).
+                    super::advice::tell(&mut g);
                     r
                 }
                 Err(e) => {
+                    super::advice::tell(&mut g);
                     drop(g);
                     // The cycles before the failure still run on the clock.
                     tasks::settle(c, Some(ctx))?;

@@ -5,16 +5,20 @@
 //! not convert integer literals to `f64` by itself), so `pose(1, 2, 3)` and `deg(90)` work.
 //! Lengths are metres and angles radians inside; `deg()` and `mm()` convert.
 
+pub(crate) mod advice;
 mod assert;
 mod controller;
 mod display;
+mod format;
 mod frames;
 mod ik;
 mod io;
 mod math;
+mod picture;
 mod robot;
 pub(crate) mod tasks;
 pub(crate) mod teach;
+mod traj;
 mod units;
 mod world;
 
@@ -58,14 +62,42 @@ pub fn register_all(
     math::register(engine);
     frames::register(engine);
     robot::register(engine, files.clone());
-    let cell = controller::Cell::new(files, program_dir);
+    let cell = controller::Cell::new(files, program_dir.clone());
     controller::register(engine, cell.clone());
     world::register(engine, cell.clone());
+    advice::register(engine, cell.clone());
     io::register(engine, cell.clone());
     ik::register(engine);
     assert::register(engine);
     display::register(engine);
+    format::register(engine);
+    traj::register(engine);
+    register_no_wall_clock(engine);
+    picture::register(engine, cell.clone(), program_dir);
     cell
+}
+
+/// Rhai's `sleep` (which blocks on the wall clock) and `timestamp` (which reads it) are
+/// replaced by errors: robosim programs run on the controller's simulated clock, so that
+/// the same program gives the same trajectory and recording however fast the machine is.
+fn register_no_wall_clock(engine: &mut Engine) {
+    const SLEEP: &str = "sleep() is not available: robosim programs run on simulated time; use wait(seconds) to let the robot stand";
+    const TIMESTAMP: &str = "timestamp() is not available: robosim programs run on simulated time; use cycle_time() or where().time";
+    reg!(
+        engine,
+        "sleep",
+        ["seconds: number", "()"],
+        |_: rhai::INT| -> Fallible<()> { Err(fail(SLEEP)) }
+    );
+    reg!(
+        engine,
+        "sleep",
+        ["seconds: number", "()"],
+        |_: rhai::FLOAT| -> Fallible<()> { Err(fail(SLEEP)) }
+    );
+    reg!(engine, "timestamp", ["()"], || -> Fallible<()> {
+        Err(fail(TIMESTAMP))
+    });
 }
 
 /// Registers the teach-in commands (jogs, undo, status, help); `journal` keeps what
@@ -76,6 +108,28 @@ pub fn register_teach(
     journal: crate::script::journal::SharedJournal,
 ) {
     teach::register(engine, cell.clone(), journal);
+}
+
+/// What error messages may suggest: the taught points and named configurations now, and
+/// the program text.
+pub fn hints(cell: &SharedCell, source: &str) -> crate::script::error::Hints {
+    let names = cell
+        .try_borrow()
+        .ok()
+        .and_then(|g| {
+            g.controller_ref().map(|c| {
+                c.points()
+                    .iter()
+                    .map(|p| p.name.clone())
+                    .chain(c.model().configurations.iter().map(|(n, _)| n.clone()))
+                    .collect()
+            })
+        })
+        .unwrap_or_default();
+    crate::script::error::Hints {
+        names,
+        source: source.to_string(),
+    }
 }
 
 /// Runs the tasks the program registered and did not run (at the end of its main part).

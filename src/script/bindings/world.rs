@@ -206,7 +206,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
         let path = c
             .try_borrow()
             .map_err(|_| fail("controller busy"))?
-            .program_file(file)?;
+            .program_path(file, "toml", "scene file", crate::files::Access::Read)?;
         let world = lift(crate::world::load_scene(&path))?;
         let n = world.len();
         with_cell(&c, |cell, _| {
