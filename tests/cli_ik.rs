@@ -387,6 +387,17 @@ fn ik_takes_a_position_and_yaw_pitch_roll_in_the_robot_files_units() {
         text.starts_with("target x = 1.2 m, y = 0.5 m, z = 0 m"),
         "{text}"
     );
+    // Metres given where the file says millimetres: a warning with the values in mm; the
+    // solve itself goes on with what was given (0.4 mm from the base: unreachable).
+    let o = robosim(&["ik", "ur5", "--xyz", "0.4,0.1,0.3", "--ypr", "0,180,0"]);
+    assert!(
+        stderr(&o).contains("warning: --xyz 0.4,0.1,0.3 is in millimetres")
+            && stderr(&o).contains("if you meant metres, write --xyz 400,100,300"),
+        "{}",
+        stderr(&o)
+    );
+    let o = robosim(&["ik", "ur5", "--xyz", "400,100,300", "--ypr", "0,180,0"]);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
     // A wrong count names the flag and the unit.
     let o = robosim(&["ik", "ur5", "--xyz", "400,100"]);
     assert_eq!(o.status.code(), Some(2));

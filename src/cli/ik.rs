@@ -41,6 +41,9 @@ pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
         (None, Some(xyz)) => {
             let units = FileUnits::of(&path);
             let p = xyz_ypr_pose(xyz, args.ypr.unwrap_or("0,0,0"), &units)?;
+            if let Some(w) = metres_given_as_mm(xyz, &units) {
+                eprintln!("warning: {w}");
+            }
             if !args.json {
                 println!("target {}", units.describe(&p));
             }
@@ -228,6 +231,29 @@ impl FileUnits {
             a(r)
         )
     }
+}
+
+/// A warning when `--xyz` in millimetres looks like metres: every value under 10 mm and not
+/// all zero (a target a few millimetres from the base frame's origin, where no arm reaches),
+/// with the values a thousand times larger as the suggestion.
+fn metres_given_as_mm(xyz: &str, units: &FileUnits) -> Option<String> {
+    if units.length != "mm" {
+        return None;
+    }
+    let v = super::joints::parse_joints("--xyz", xyz).ok()?;
+    let largest = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if largest == 0.0 || largest >= 10.0 {
+        return None;
+    }
+    let metres: Vec<String> = v
+        .iter()
+        .map(|x| robosim::math::fmt_real((x * 1e6).round() / 1e3))
+        .collect();
+    Some(format!(
+        "--xyz {xyz} is in millimetres (the robot file's unit): a target within {} mm of the base frame's origin; if you meant metres, write --xyz {}",
+        robosim::math::fmt_real(largest),
+        metres.join(",")
+    ))
 }
 
 /// The pose of `--xyz X,Y,Z --ypr A,B,C` in the robot file's units.
