@@ -10,6 +10,7 @@
 //! | [`world`]      | the robot cell: scene files, link capsules, collision queries (parry3d) |
 //! | [`controller`] | the teach-in controller: moves, zones, taught points, cycle observers  |
 //! | [`cell`]       | several robots on one clock: signals, devices, triggers, barriers, zones |
+//! | [`export`]     | executed programs as URScript, KRL, RAPID, and read back (above `cell`) |
 //! | [`log`]        | MCAP recording, info, CSV export, recovery (the only layer naming mcap) |
 //! | [`capture`]    | the controller observer that feeds the recorder (FK of every frame)  |
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
@@ -25,6 +26,7 @@
 pub mod capture;
 pub mod cell;
 pub mod controller;
+pub mod export;
 pub mod geometry;
 pub mod kinematics;
 pub mod log;

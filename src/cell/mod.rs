@@ -30,7 +30,7 @@ mod signals;
 
 pub use devices::{Conveyor, Gripper, LightBarrier, Mount, PartSource, Sensor};
 pub use file::{load_cell, parse_cell, CellFile, RobotSpec};
-pub use program::Step;
+pub use program::{CellRun, RobotRun, Step};
 pub use signals::{Signal, SignalChange, SignalKind, Signals};
 
 use crate::controller::{Controller, ControllerError};
@@ -160,6 +160,12 @@ pub struct Robot {
     pub task: TaskState,
     /// Braked by an interrupt since the flag was last cleared (its move is to be resumed).
     pub braked: bool,
+    /// Joints, tool and base when it joined the cell (where its program started from), and
+    /// the cell's time then.
+    pub start: (Vec<Real>, Pose, Pose, Real),
+    /// Its delivered joints at every cycle since it joined, flat (`dof` values a cycle),
+    /// when the cell traces ([`Cell::set_trace`]).
+    pub trace: Option<Vec<Real>>,
 }
 
 /// A path trigger's action: set (or pulse) an output.
@@ -243,6 +249,8 @@ pub struct Cell {
     fired: Vec<u32>,
     /// Check robots against each other and against carried parts every cycle.
     pub check_robots: bool,
+    /// Keep every robot's joints at every cycle ([`Robot::trace`]).
+    tracing: bool,
 }
 
 impl Default for Cell {
@@ -275,6 +283,7 @@ impl Cell {
             fired_interrupts: Vec::new(),
             fired: Vec::new(),
             check_robots: true,
+            tracing: false,
         }
     }
 
@@ -299,12 +308,15 @@ impl Cell {
             return Err(CellError::DuplicateRobot(name.to_string()));
         }
         self.prepare(name, &mut controller)?;
+        let start = start_of(&controller, self.time);
         self.robots.push(Robot {
             name: name.to_string(),
             controller,
             program: Vec::new(),
             task: TaskState::default(),
             braked: false,
+            start,
+            trace: self.tracing.then(Vec::new),
         });
         // Robots are visited in name order: the order of declaration never matters.
         self.robots.sort_by(|a, b| a.name.cmp(&b.name));
@@ -320,7 +332,13 @@ impl Cell {
     ) -> Result<(), CellError> {
         let i = self.index(name)?;
         self.prepare(name, &mut controller)?;
-        self.robots[i].controller = controller;
+        let r = &mut self.robots[i];
+        // The program starts again from the new controller's state (its trace with it).
+        if r.program.is_empty() {
+            r.start = start_of(&controller, self.time);
+            r.trace = self.tracing.then(Vec::new);
+        }
+        r.controller = controller;
         Ok(())
     }
 
@@ -410,6 +428,68 @@ impl Cell {
         }
         self.dt = dt;
         Ok(())
+    }
+
+    /// Keeps (or stops keeping) every robot's delivered joints at every cycle from now on
+    /// ([`Robot::trace`]): for comparing two runs cycle by cycle (an exported program read
+    /// back against the original).
+    pub fn set_trace(&mut self, on: bool) {
+        self.tracing = on;
+        for r in &mut self.robots {
+            if on && r.trace.is_none() {
+                r.trace = Some(Vec::new());
+            } else if !on {
+                r.trace = None;
+            }
+        }
+    }
+
+    /// What every robot executed, with the signals and path-trigger actions it used: the
+    /// executed program an export writes out.
+    pub fn run_record(&self) -> CellRun {
+        CellRun {
+            robots: self
+                .robots
+                .iter()
+                .map(|r| RobotRun {
+                    name: r.name.clone(),
+                    model: r.controller.model().clone(),
+                    start_joints: r.start.0.clone(),
+                    start_tool: r.start.1,
+                    start_base: r.start.2,
+                    start_time: r.start.3,
+                    active: r.task.active,
+                    program: r.program.clone(),
+                    trace: r.trace.clone().unwrap_or_default(),
+                })
+                .collect(),
+            signals: self.signals.list().to_vec(),
+            initial: self
+                .signals
+                .list()
+                .iter()
+                .map(|s| {
+                    // Only changes are recorded: a digital signal started at the opposite of
+                    // its first change; an analog one is taken to have started at 0 then.
+                    match self.signals.changes().iter().find(|c| c.signal == s.name) {
+                        Some(c) if s.kind.is_digital() => 1.0 - c.value,
+                        Some(_) => 0.0,
+                        None => s.value,
+                    }
+                })
+                .collect(),
+            triggers: self.triggers.clone(),
+            devices: self
+                .grippers
+                .iter()
+                .map(|d| format!("gripper {}", d.name))
+                .chain(self.conveyors.iter().map(|d| format!("conveyor {}", d.name)))
+                .chain(self.sensors.iter().map(|d| format!("sensor {}", d.name)))
+                .chain(self.sources.iter().map(|d| format!("part source {}", d.name)))
+                .collect(),
+            cycle: self.dt,
+            time: self.time,
+        }
     }
 
     /// Records an executed step of robot `robot`'s program.
@@ -912,6 +992,9 @@ impl Cell {
             }
             fired.clear();
             r.controller.deliver_cycle(&mut fired);
+            if let Some(t) = &mut r.trace {
+                t.extend_from_slice(r.controller.shown_joints());
+            }
             for &id in &fired {
                 if let Some(a) = self.triggers.get(id as usize) {
                     self.signals
@@ -1513,6 +1596,11 @@ impl Cell {
             })
             .collect()
     }
+}
+
+/// A controller's joints, tool and base now, and the time `t`: where a program starts.
+fn start_of(c: &Controller, t: Real) -> (Vec<Real>, Pose, Pose, Real) {
+    (c.shown_joints().to_vec(), c.tool(), c.base(), t)
 }
 
 /// A task's time: its name, seconds busy, seconds waiting per reason.

@@ -3,7 +3,8 @@
 //! This is what an export to a robot language writes out (URScript, KRL, RAPID).
 
 use crate::controller::MoveSpec;
-use crate::math::Real;
+use crate::math::{Pose, Real};
+use crate::model::RobotModel;
 
 /// One executed instruction.
 #[derive(Debug, Clone, PartialEq)]
@@ -86,4 +87,41 @@ impl Step {
             | Step::Zone { line, .. } => *line,
         }
     }
+}
+
+/// One robot's part of a run: where it started, what it executed and (when the cell traced)
+/// its joints at every cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotRun {
+    pub name: String,
+    pub model: RobotModel,
+    /// Joints (rad / m), tool (flange → TCP) and base (world → base) when it joined the
+    /// cell, and the cell's time then (s).
+    pub start_joints: Vec<Real>,
+    pub start_tool: Pose,
+    pub start_base: Pose,
+    pub start_time: Real,
+    /// A program ran on it (the main program's robot or a task).
+    pub active: bool,
+    pub program: Vec<Step>,
+    /// Delivered joints at every cycle since it joined, `dof` values a cycle (empty unless
+    /// the cell traced).
+    pub trace: Vec<Real>,
+}
+
+/// What a run executed, robot by robot, with the signals (and their I/O numbers) and the
+/// path-trigger actions its moves refer to.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CellRun {
+    pub robots: Vec<RobotRun>,
+    pub signals: Vec<super::Signal>,
+    /// Each signal's value when the run started.
+    pub initial: Vec<Real>,
+    /// Path-trigger actions by id ([`crate::controller::PathTrigger::id`]).
+    pub triggers: Vec<super::TriggerAction>,
+    /// The cell's devices ("gripper g", ...): they are not part of any robot program.
+    pub devices: Vec<String>,
+    /// Interpolation cycle (s) and the cell's clock at the end (s).
+    pub cycle: Real,
+    pub time: Real,
 }

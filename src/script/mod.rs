@@ -68,6 +68,9 @@ pub struct ScriptOptions {
     pub log: Option<PathBuf>,
     /// Recording rates, for `log` and for `start_log()`.
     pub log_rate: RecordRate,
+    /// Keep every robot's joints at every cycle in the report ([`RunReport::cell`]), for
+    /// comparing runs (`robosim export` reads its output back and compares).
+    pub trace: bool,
 }
 
 impl Default for ScriptOptions {
@@ -79,6 +82,7 @@ impl Default for ScriptOptions {
             scene: None,
             log: None,
             log_rate: RecordRate::default(),
+            trace: false,
         }
     }
 }
@@ -100,6 +104,8 @@ pub struct RunReport {
     pub tasks: Vec<TaskSummary>,
     /// The cell's clock at the end (s): its cycle time with several tasks.
     pub cell_time: Option<f64>,
+    /// What every robot executed (for export), with its trace when `trace` was asked for.
+    pub cell: Option<crate::cell::CellRun>,
 }
 
 /// How a task spent the cell's time.
@@ -174,6 +180,7 @@ fn run(
         let mut g = cell.borrow_mut();
         g.origin = origin.to_string();
         g.log_rate = opts.log_rate;
+        g.cell.set_trace(opts.trace);
         if let Some(r) = recorder {
             g.start_log(r).map_err(|e| plain(e.to_string()))?;
         }

@@ -988,8 +988,12 @@ pub fn finish(cell: &SharedCell) -> crate::script::RunReport {
             time: Some(c.time()),
             tasks,
             cell_time: Some(g.cell.time()),
+            cell: Some(g.cell.run_record()),
         },
-        None => Default::default(),
+        None => crate::script::RunReport {
+            cell: Some(g.cell.run_record()),
+            ..Default::default()
+        },
     }
 }
 

@@ -1,0 +1,459 @@
+//! Off-line programming: the executed program of each robot ([`crate::cell::Step`]) written
+//! as a controller program (URScript, KUKA KRL, ABB RAPID), and those programs read back.
+//!
+//! Plain Rust above [`crate::cell`]: it knows neither Rhai nor the command line.
+//!
+//! | file          | what it holds                                                            |
+//! |---------------|--------------------------------------------------------------------------|
+//! | `mod.rs`      | [`Language`], [`export`], [`Warning`], the setup line, numbers, I/O numbering |
+//! | `program.rs`  | [`Program`] / [`Instr`]: a file read back, in SI units, with source positions |
+//! | `lex.rs`      | one tokenizer for the three languages (their comment and identifier rules)  |
+//! | `urscript.rs` | URScript writer and reader                                               |
+//! | `krl.rs`      | KRL writer (`.src` + `.dat`) and reader                                   |
+//! | `rapid.rs`    | RAPID writer (`.mod`) and reader                                          |
+//! | `config.rs`   | KUKA Status/Turn and ABB confdata: written from the joints, decoded by IK |
+//! | `rhai.rs`     | a read-back program as a robosim program (Rhai text) with a line map     |
+//!
+//! **Reading back.** A file is parsed into a [`Program`] (a list of instructions with their
+//! file positions), which [`rhai::to_rhai`] turns into a robosim program that the normal
+//! engine runs. Why a generated program and not a replay of steps on the cell: the cell's
+//! tasks, barriers, synchronised moves, waits, devices and checks then run through exactly
+//! the code an original program runs through, so a read-back that matches the original is
+//! a statement about the export, not about a second simulator; and the user can look at the
+//! program (`robosim import FILE --rhai OUT`). Errors at run time are mapped back to the
+//! file, line and column of the instruction.
+//!
+//! **The setup line.** Every exported file starts with a comment `robosim-setup {...}`
+//! (JSON): which robot model, where it stands in the cell (its base, m and quaternion w x y
+//! z), the joints it started from (rad), and the signals with their I/O numbers. A real
+//! controller has these in its machine data and I/O configuration, not in the program; the
+//! reader uses them to set up the simulated cell. A hand-written file without one is read
+//! with `--robot` (and `--cell` for signals and devices).
+
+pub mod config;
+pub mod krl;
+mod lex;
+pub mod program;
+pub mod rapid;
+pub mod rhai;
+pub mod urscript;
+
+pub use program::{Instr, IoRef, Program, PtpTarget, Stmt, Trig, TrigAt};
+
+use crate::cell::{CellRun, RobotRun, Signal, SignalKind, Step};
+use crate::kinematics::{forward_kinematics, FkData};
+use crate::math::{quat_from_rotation, quat_to_wxyz, Pose, Real, Vec3};
+use std::collections::BTreeMap;
+
+/// The three languages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Language {
+    UrScript,
+    Krl,
+    Rapid,
+}
+
+impl Language {
+    pub fn parse(s: &str) -> Option<Language> {
+        match s.to_ascii_lowercase().as_str() {
+            "urscript" | "ur" | "script" => Some(Language::UrScript),
+            "krl" | "kuka" => Some(Language::Krl),
+            "rapid" | "abb" => Some(Language::Rapid),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Language::UrScript => "URScript",
+            Language::Krl => "KRL",
+            Language::Rapid => "RAPID",
+        }
+    }
+
+    /// The language of a file, by its extension (`.script`, `.src`, `.mod`).
+    pub fn of_file(path: &std::path::Path) -> Option<Language> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "script" | "urscript" => Some(Language::UrScript),
+            "src" => Some(Language::Krl),
+            "mod" | "modx" | "prg" => Some(Language::Rapid),
+            _ => None,
+        }
+    }
+}
+
+/// Something a language cannot express, at a script line: written differently or left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Warning {
+    pub robot: String,
+    /// The script line of the step (0: not one step's).
+    pub line: u32,
+    /// The robosim command (`move_lin`, `wait_sync`, ...).
+    pub command: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.line > 0 {
+            write!(
+                f,
+                "robot {}, line {} ({}): {}",
+                self.robot, self.line, self.command, self.message
+            )
+        } else {
+            write!(f, "robot {} ({}): {}", self.robot, self.command, self.message)
+        }
+    }
+}
+
+/// One written file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct File {
+    pub name: String,
+    pub text: String,
+}
+
+/// What an export produced.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Export {
+    pub files: Vec<File>,
+    pub warnings: Vec<Warning>,
+    /// One file name per robot: the one to read back (`.script`, `.src`, `.mod`).
+    pub programs: Vec<String>,
+}
+
+/// Why nothing was exported.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExportError {
+    #[error("the program moved no robot: nothing to export")]
+    Nothing,
+    #[error("no robot named {name:?} ran a program (robots: {})", .known.join(", "))]
+    NoSuchRobot { name: String, known: Vec<String> },
+    #[error("robot {robot}: {message}")]
+    Robot { robot: String, message: String },
+}
+
+/// Writes each robot's executed program of `run` in `language`. `only`: the robots to write
+/// (default: every robot whose program did something). The files are named after the robot.
+pub fn export(
+    run: &CellRun,
+    language: Language,
+    only: &[String],
+) -> Result<Export, ExportError> {
+    let mut robots: Vec<&RobotRun> = run
+        .robots
+        .iter()
+        .filter(|r| r.active || !r.program.is_empty())
+        .collect();
+    if robots.is_empty() {
+        return Err(ExportError::Nothing);
+    }
+    for name in only {
+        if !robots.iter().any(|r| &r.name == name) {
+            return Err(ExportError::NoSuchRobot {
+                name: name.clone(),
+                known: robots.iter().map(|r| r.name.clone()).collect(),
+            });
+        }
+    }
+    if !only.is_empty() {
+        robots.retain(|r| only.contains(&r.name));
+    }
+    let io = IoMap::new(run);
+    let all: Vec<String> = run
+        .robots
+        .iter()
+        .filter(|r| r.active || !r.program.is_empty())
+        .map(|r| r.name.clone())
+        .collect();
+    let mut out = Export::default();
+    for w in &io.warnings {
+        out.warnings.push(w.clone());
+    }
+    for r in robots {
+        let ctx = Context {
+            run,
+            robot: r,
+            io: &io,
+            robots: &all,
+        };
+        let (files, warnings) = match language {
+            Language::UrScript => urscript::write(&ctx)?,
+            Language::Krl => krl::write(&ctx)?,
+            Language::Rapid => rapid::write(&ctx)?,
+        };
+        out.programs.push(files[0].name.clone());
+        out.files.extend(files);
+        out.warnings.extend(warnings);
+    }
+    Ok(out)
+}
+
+/// What a writer sees: the run, its robot, the I/O numbering, every robot's name.
+pub struct Context<'a> {
+    pub run: &'a CellRun,
+    pub robot: &'a RobotRun,
+    pub io: &'a IoMap,
+    pub robots: &'a [String],
+}
+
+impl Context<'_> {
+    pub fn warn(&self, out: &mut Vec<Warning>, line: u32, command: &str, message: String) {
+        out.push(Warning {
+            robot: self.robot.name.clone(),
+            line,
+            command: command.to_string(),
+            message,
+        });
+    }
+
+    /// The robot's placement in the cell (its user frame when it joined): Cartesian targets
+    /// are written relative to it.
+    pub fn root(&self) -> Pose {
+        self.robot.start_base
+    }
+
+    /// Joint maxima (velocity, acceleration) common to every joint, if they are.
+    pub fn common_joint_limits(&self) -> Option<(Real, Real)> {
+        let j = &self.robot.model.joints;
+        let v = j.first()?.max_velocity;
+        let a = j.first()?.max_acceleration;
+        j.iter()
+            .all(|x| x.max_velocity == v && x.max_acceleration == a)
+            .then_some((v, a))
+    }
+
+    /// The setup comment's JSON (without the comment character).
+    pub fn setup_line(&self) -> String {
+        setup_json(self.robot, self.run, self.io)
+    }
+
+    /// The world position of the TCP at joints `q` with tool `tool`.
+    pub fn tcp_world(&self, q: &[Real], tool: &Pose) -> Option<Pose> {
+        let model = &self.robot.model;
+        let mut fk = FkData::new(model);
+        forward_kinematics(model, &mut fk, q).ok()?;
+        Some(fk.world_from_tcp * model.tool.inverse() * tool)
+    }
+
+    /// Per move step: the TCP path length (m) robosim clips the zone with (PTP: the straight
+    /// distance between start and target, LIN: the line, CIRC: the arc).
+    pub fn move_lengths(&self) -> Vec<Real> {
+        let mut out = Vec::new();
+        let mut prev: Option<Vec3> = self
+            .tcp_world(&self.robot.start_joints, &self.robot.start_tool)
+            .map(|p| p.translation.vector);
+        for s in &self.robot.program {
+            if let Step::Move { command, spec, .. } = s {
+                let end = (spec.base * spec.target).translation.vector;
+                let len = match (prev, *command, &spec.via) {
+                    (Some(a), "move_circ", Some(via)) => {
+                        let v = (spec.base * via).translation.vector;
+                        arc_length(a, v, end).unwrap_or((end - a).norm())
+                    }
+                    (Some(a), _, _) => (end - a).norm(),
+                    (None, _, _) => 0.0,
+                };
+                out.push(len);
+                prev = Some(end);
+            }
+        }
+        out
+    }
+}
+
+/// Length of the circular arc from `a` through `b` to `c` (None if they are collinear).
+pub fn arc_length(a: Vec3, b: Vec3, c: Vec3) -> Option<Real> {
+    let ab = b - a;
+    let ac = c - a;
+    let n = ab.cross(&ac);
+    let nn = n.norm_squared();
+    if nn < 1e-18 {
+        return None;
+    }
+    let centre = a + (n.cross(&ab) * ac.norm_squared() + ac.cross(&n) * ab.norm_squared()) / (2.0 * nn);
+    let r = (a - centre).norm();
+    let ua = (a - centre) / r;
+    let angle = |p: Vec3| {
+        let u = (p - centre) / r;
+        let s = ua.cross(&u).dot(&n.normalize());
+        let c = ua.dot(&u);
+        let t = s.atan2(c);
+        if t < 0.0 {
+            t + 2.0 * std::f64::consts::PI
+        } else {
+            t
+        }
+    };
+    Some(r * angle(c))
+}
+
+// ------------------------------------------------------------------ I/O numbering
+
+/// The controller I/O number of every signal: the cell file's `port`, else the next free
+/// number of its kind (with a warning).
+#[derive(Debug, Clone, Default)]
+pub struct IoMap {
+    ports: BTreeMap<String, (SignalKind, u32)>,
+    pub warnings: Vec<Warning>,
+    signals: Vec<Signal>,
+}
+
+impl IoMap {
+    pub fn new(run: &CellRun) -> IoMap {
+        let mut m = IoMap {
+            signals: run.signals.clone(),
+            ..Default::default()
+        };
+        let mut used: BTreeMap<(bool, bool), Vec<u32>> = BTreeMap::new();
+        let space = |k: SignalKind| (k.is_input(), k.is_digital());
+        for s in &run.signals {
+            if let Some(p) = s.port {
+                used.entry(space(s.kind)).or_default().push(p);
+                m.ports.insert(s.name.clone(), (s.kind, p));
+            }
+        }
+        for s in &run.signals {
+            if s.port.is_none() {
+                let u = used.entry(space(s.kind)).or_default();
+                let mut n = 1;
+                while u.contains(&n) {
+                    n += 1;
+                }
+                u.push(n);
+                m.ports.insert(s.name.clone(), (s.kind, n));
+                m.warnings.push(Warning {
+                    robot: s.owner.clone(),
+                    line: 0,
+                    command: "signal".into(),
+                    message: format!(
+                        "signal {:?} ({}) has no controller I/O number (`port` in the cell file or declare_signal): numbered {n}",
+                        s.name,
+                        s.kind.name()
+                    ),
+                });
+            }
+        }
+        m
+    }
+
+    /// A signal's kind and number.
+    pub fn port(&self, name: &str) -> Option<(SignalKind, u32)> {
+        self.ports.get(name).copied()
+    }
+
+    pub fn signal(&self, name: &str) -> Option<&Signal> {
+        self.signals.iter().find(|s| s.name == name)
+    }
+
+    /// Whether robot `robot` reads signal `name` as one of its own outputs (rather than as
+    /// an input wired from elsewhere): outputs it owns and outputs of the cell.
+    pub fn own_output(&self, name: &str, robot: &str) -> bool {
+        self.signal(name)
+            .is_some_and(|s| !s.kind.is_input() && (s.owner == robot || s.owner == "cell"))
+    }
+}
+
+fn setup_json(r: &RobotRun, run: &CellRun, io: &IoMap) -> String {
+    let model = r
+        .model
+        .path
+        .as_ref()
+        .and_then(|p| p.file_stem())
+        .and_then(|s| s.to_str())
+        .unwrap_or(&r.model.name)
+        .to_string();
+    let b = r.start_base;
+    let q = quat_to_wxyz(&quat_from_rotation(&b.rotation));
+    let t = b.translation.vector;
+    let signals: Vec<serde_json::Value> = run
+        .signals
+        .iter()
+        .zip(&run.initial)
+        .map(|(s, initial)| {
+            let (_, port) = io.port(&s.name).unwrap_or((s.kind, 0));
+            serde_json::json!({
+                "name": s.name,
+                "kind": kind_code(s.kind),
+                "owner": s.owner,
+                "port": port,
+                "initial": initial,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "robot": r.name,
+        "model": model,
+        "base": [t.x, t.y, t.z, q[0], q[1], q[2], q[3]],
+        "joints": r.start_joints,
+        "signals": signals,
+    })
+    .to_string()
+}
+
+pub fn kind_code(k: SignalKind) -> &'static str {
+    match k {
+        SignalKind::DigitalIn => "di",
+        SignalKind::DigitalOut => "do",
+        SignalKind::AnalogIn => "ai",
+        SignalKind::AnalogOut => "ao",
+    }
+}
+
+// ------------------------------------------------------------------ numbers
+
+/// A number with at most `decimals` decimals, trailing zeros dropped (`1.5`, `-0.25`, `3`).
+pub fn num(x: Real, decimals: usize) -> String {
+    let s = format!("{:.*}", decimals, x);
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// Millimetres from metres, 6 decimals (1 nm).
+pub fn mm(x: Real) -> String {
+    num(x * 1000.0, 6)
+}
+
+/// Degrees from radians, 9 decimals.
+pub fn deg(x: Real) -> String {
+    num(x.to_degrees(), 9)
+}
+
+/// The step's command name for warnings.
+pub fn command_of(s: &Step) -> &'static str {
+    match s {
+        Step::Move { command, .. } => command,
+        Step::Wait { .. } => "wait",
+        Step::WaitSignal { .. } => "wait_in",
+        Step::WaitCondition { .. } => "wait_until",
+        Step::SetSignal { .. } => "set_out",
+        Step::Pulse { .. } => "pulse",
+        Step::Sync { .. } => "wait_sync",
+        Step::SyncMoves { on: true, .. } => "sync_moves_on",
+        Step::SyncMoves { on: false, .. } => "sync_moves_off",
+        Step::Zone { enter: true, .. } => "enter_zone",
+        Step::Zone { enter: false, .. } => "leave_zone",
+    }
+}
+
+/// A name as an identifier of the languages (letters, digits, `_`; not starting with a digit).
+pub fn ident(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, 'n');
+    }
+    s
+}
