@@ -10,9 +10,11 @@
 //! | [`world`]      | the robot cell: scene files, link capsules, collision queries (parry3d) |
 //! | [`controller`] | the teach-in controller: moves, zones, taught points, cycle observers  |
 //! | [`cell`]       | several robots on one clock: signals, devices, triggers, barriers, zones |
-//! | [`export`]     | executed programs as URScript, KRL, RAPID, and read back (above `cell`) |
-//! | [`log`]        | MCAP recording, info, CSV export, recovery (the only layer naming mcap) |
-//! | [`capture`]    | the controller observer that feeds the recorder (FK of every frame)  |
+//! | [`export`]     | executed programs written as robot languages and read back (above `cell`) |
+//! | [`log`]        | MCAP recording and the live Foxglove view, info, CSV export, recovery, samples (the only layer naming mcap and the Foxglove SDK) |
+//! | [`record`]     | the controller observer that feeds recordings and the live view (FK of every frame, pacing) |
+//! | [`picture`]    | headless SVG/PNG drawings and plots from plain data (the only layer naming tiny-skia) |
+//! | [`depict`]     | robots, cells and trajectories turned into `picture`'s plain data     |
 //! | [`script`]     | the sandboxed Rhai engine and its bindings (the only layer naming rhai) |
 //! | [`repl`]       | `robosim repl`, the teach-in REPL (the only layer naming rustyline)  |
 //! | [`cli`]        | the `robosim` command line                                           |
@@ -20,12 +22,12 @@
 //! Dependencies point downwards: `math` ← `geometry` ← `model` ← `kinematics` ← `script` ← `cli`;
 //! `cell` owns controllers and sits between `controller` (which knows one robot) and `script`;
 //! `motion` uses `math` only (plain math on time and paths); `log` sees plain data (`math`
-//! types) only, and `capture` connects it to the `controller`.
+//! types) only, and `record` connects it to the `controller`.
 //! Nothing below `cli` prints or reads the terminal.
 
-pub mod capture;
 pub mod cell;
 pub mod controller;
+pub mod depict;
 pub mod export;
 pub mod geometry;
 pub mod kinematics;
@@ -33,6 +35,8 @@ pub mod log;
 pub mod math;
 pub mod model;
 pub mod motion;
+pub mod picture;
+pub mod record;
 pub mod repl;
 pub mod script;
 pub mod world;

@@ -54,6 +54,10 @@ pub enum CellError {
         robot: String,
         source: Box<ControllerError>,
     },
+    /// The stop input (a live view's Ctrl-C, [`crate::controller::CycleObserver::hold`])
+    /// held a robot at the cycle it last delivered.
+    #[error("robot {robot}: stopped by the operator at t = {time:.3} s; the robot holds where it stopped")]
+    Held { robot: String, time: Real },
     #[error("at t = {time:.3} s: collision between robot {robot_a}'s {} and robot {robot_b}'s {} (distance {:.1} mm)", .contact.a, .contact.b, .contact.distance * 1e3)]
     RobotCollision {
         time: Real,
@@ -986,6 +990,7 @@ impl Cell {
         let time = self.time;
         // 1. Every robot's next cycle.
         let mut fired = std::mem::take(&mut self.fired);
+        let mut held = None;
         for r in &mut self.robots {
             if !r.controller.has_queued() {
                 r.controller.rest_cycles(1);
@@ -994,6 +999,9 @@ impl Cell {
             r.controller.deliver_cycle(&mut fired);
             if let Some(t) = &mut r.trace {
                 t.extend_from_slice(r.controller.shown_joints());
+            }
+            if r.controller.take_held() && held.is_none() {
+                held = Some(r.name.clone());
             }
             for &id in &fired {
                 if let Some(a) = self.triggers.get(id as usize) {
@@ -1021,6 +1029,10 @@ impl Cell {
             }
         }
         self.fired = fired;
+        // Every robot delivered this cycle; one held by the stop input stops them all here.
+        if let Some(robot) = held {
+            return Err(CellError::Held { robot, time });
+        }
         // 2. Pulses that end.
         let mut k = 0;
         while k < self.timers.len() {

@@ -31,6 +31,8 @@ pub(super) struct Outbox {
     /// The robot as last delivered: joints and time.
     pub(super) shown_q: Vec<Real>,
     pub(super) shown_time: Real,
+    /// An observer held the robot at the last delivered cycle ([`super::CycleObserver::hold`]).
+    held: bool,
 }
 
 impl Outbox {
@@ -133,7 +135,7 @@ impl Controller {
             let data = std::mem::take(&mut self.outbox.data);
             let (q, rest) = data[at + 1..at + stride].split_at(n);
             let (qd, qdd) = rest.split_at(n);
-            self.observe(time, q, qd, qdd);
+            self.outbox.held |= self.observe(time, q, qd, qdd);
             self.outbox.data = data;
         }
         self.deliver_events(triggers);
@@ -187,8 +189,16 @@ impl Controller {
         }
     }
 
-    /// Hands one cycle to the observers and the recording (FK of every frame once).
-    pub(super) fn observe(&mut self, time: Real, q: &[Real], qd: &[Real], qdd: &[Real]) {
+    /// Whether an observer held the robot at a cycle delivered since the last call (the stop
+    /// input, asked at delivery in deferred mode): the caller then stops the robot there with
+    /// [`Controller::stop_queued`].
+    pub fn take_held(&mut self) -> bool {
+        std::mem::take(&mut self.outbox.held)
+    }
+
+    /// Hands one cycle to the observers and the recording (FK of every frame once); true
+    /// when an observer holds the robot at this cycle ([`super::CycleObserver::hold`]).
+    pub(super) fn observe(&mut self, time: Real, q: &[Real], qd: &[Real], qdd: &[Real]) -> bool {
         let fk_ok = forward_kinematics(&self.model, &mut self.fk, q).is_ok();
         let world = if fk_ok {
             self.world_tcp_of_fk()
@@ -217,6 +227,11 @@ impl Controller {
                 tcp: self.base.inverse() * world,
             });
         }
+        let mut hold = false;
+        for o in &mut self.observers {
+            hold |= o.hold();
+        }
+        hold
     }
 }
 

@@ -799,7 +799,7 @@ impl Controller {
                         origin: p.origin.clone(),
                     });
                 }
-                None => self.run_tail(p),
+                None => self.run_tail(p)?,
             }
             cycles_total = samples.len() / n;
         }
@@ -834,7 +834,22 @@ impl Controller {
         fire.sort_by_key(|f| f.0);
         let mut fired = 0;
         for c in 0..keep {
-            self.emit(&samples[c * n..(c + 1) * n]);
+            if self.emit(&samples[c * n..(c + 1) * n]) {
+                let e = self.stopped(
+                    planned.command,
+                    (c + 1) as Real / cycles_total as Real,
+                    c + 1,
+                );
+                self.last_move = Some(MoveReport {
+                    command: planned.command,
+                    duration: (c + 1) as Real * dt,
+                    profile_duration: planned.profile_duration,
+                    cycles: c + 1,
+                    zone: None,
+                    spec,
+                });
+                return Err(e);
+            }
             fired += self.fire_triggers(&fire[fired..], c);
         }
         let report = MoveReport {
@@ -1028,12 +1043,16 @@ impl Controller {
         }
     }
 
-    /// Runs a pending tail to its end (exact stop at the corner).
-    pub(super) fn run_tail(&mut self, p: Pending) {
+    /// Runs a pending tail to its end (exact stop at the corner), unless the stop input
+    /// holds it.
+    pub(super) fn run_tail(&mut self, p: Pending) -> Result<(), ControllerError> {
         let n = self.n();
+        let m = p.tail.len() / n;
         let mut fired = 0;
-        for c in 0..p.tail.len() / n {
-            self.emit(&p.tail[c * n..(c + 1) * n]);
+        for c in 0..m {
+            if self.emit(&p.tail[c * n..(c + 1) * n]) {
+                return Err(self.stopped(p.command, (c + 1) as Real / m as Real, c + 1));
+            }
             fired += self.fire_triggers(&p.triggers[fired..], c);
         }
         for &(_, id) in &p.triggers[fired..] {
@@ -1054,6 +1073,7 @@ impl Controller {
             cycles: p.report.cycles + p.tail.len() / n,
             ..p.report
         });
+        Ok(())
     }
 }
 

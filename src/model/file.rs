@@ -464,6 +464,7 @@ impl Ctx<'_> {
             configurations,
             ik,
             path: None,
+            compiled: Default::default(),
         })
     }
 

@@ -9,7 +9,6 @@
 
 use super::tasks::{self, Sched};
 use super::{fail, float_array, lift, num, num_vec, reg, type_label, Fallible, Robot};
-use crate::capture::{Capture, CaptureObserver, SharedCapture};
 use crate::cell::{Step, Wait};
 use crate::controller::{
     Controller, MoveOptions, MoveReport, Origin, PathTrigger, RelFrame, Speeds, Target,
@@ -19,6 +18,7 @@ use crate::kinematics::ik::Config;
 use crate::log::{LogError, RecordRate, Recorder, RecorderOptions};
 use crate::math::{Pose, Real};
 use crate::motion::ProfileKind;
+use crate::record::{Capture, CaptureObserver, LiveView, Pacer, RestState, SharedCapture};
 use crate::script::sandbox::RobotFiles;
 use rhai::{Array, Dynamic, Engine, Map, NativeCallContext};
 use std::cell::RefCell;
@@ -181,8 +181,10 @@ impl Cell {
         Ok(())
     }
 
-    /// Connects the recording in the slot (if any) to the main controller (if any).
+    /// Connects the recording in the slot (if any) to the main controller (if any): the
+    /// robot, where it stands, its geometry and its points.
     pub fn attach_log(&mut self) {
+        let robot_file = self.recorded_path(&self.robot_file);
         let Some(main) = self.main_robot.clone() else {
             return;
         };
@@ -197,13 +199,62 @@ impl Cell {
             let Some(capture) = slot.as_mut() else {
                 return;
             };
-            capture.attach(c.model(), &self.robot_file, c.time());
+            let q = c.shown_joints().to_vec();
+            let tcp = c.world_tcp_of(&q).unwrap_or_else(|_| Pose::identity());
+            capture.attach(
+                c.model(),
+                &robot_file,
+                &RestState {
+                    time: c.shown_time(),
+                    q: &q,
+                    world_from_tcp: tcp,
+                    world_from_user_base: c.base(),
+                },
+            );
         }
         if !self.observed {
             c.add_observer(Box::new(CaptureObserver(self.log.clone())));
             self.observed = true;
         }
         self.log_robot_geometry();
+        self.log_points();
+    }
+
+    /// `path` as a recording names it: relative to the program's directory (so the same
+    /// program gives the same bytes wherever it is run from).
+    fn recorded_path(&self, path: &str) -> String {
+        let dir = self
+            .program_dir
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("."));
+        crate::record::relative_path(&dir, std::path::Path::new(path))
+    }
+
+    /// The program's name in a recording: its file name.
+    fn recorded_script(&self) -> String {
+        std::path::Path::new(&self.origin)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| self.origin.clone())
+    }
+
+    /// Draws the controller's points (taught or loaded) in the recording.
+    pub fn log_points(&mut self) {
+        let Some(main) = self.main_robot.clone() else {
+            return;
+        };
+        let (Ok(r), Ok(mut slot)) = (self.cell.robot(&main), self.log.try_borrow_mut()) else {
+            return;
+        };
+        let c = &r.controller;
+        if let Some(capture) = slot.as_mut() {
+            let points: Vec<(String, Pose)> = c
+                .points()
+                .iter()
+                .map(|p| (p.name.clone(), p.base * p.pose))
+                .collect();
+            capture.points(c.time(), &points);
+        }
     }
 
     /// Draws the robot's collision geometry in the recording (on attaching, and after the
@@ -221,23 +272,75 @@ impl Cell {
         }
     }
 
-    /// Starts recording to `recorder` (finishing a recording in progress).
+    /// Starts recording to `recorder` (finishing a recording in progress; a live view goes
+    /// on).
     pub fn start_log(&mut self, recorder: Recorder) -> Result<(), LogError> {
-        let old = self
-            .log
-            .borrow_mut()
-            .replace(Capture::new(recorder, &self.origin));
+        let old = {
+            let mut slot = self.log.borrow_mut();
+            match slot.as_mut() {
+                Some(c) => c.set_file(Some(recorder)),
+                None => {
+                    *slot = Some(Capture::new(
+                        recorder,
+                        &self.origin,
+                        &self.recorded_script(),
+                    ));
+                    None
+                }
+            }
+        };
         self.attach_log();
         match old {
+            Some(r) => r.finish(),
+            None => Ok(()),
+        }
+    }
+
+    /// Streams the program to the live view from now on.
+    pub fn start_live(&mut self, view: &LiveView) {
+        let recorder = Recorder::live(&view.server, self.log_rate);
+        let pacer = Pacer::new(view.pace, crate::script::interrupt_flag());
+        {
+            let mut slot = self.log.borrow_mut();
+            match slot.as_mut() {
+                Some(c) => c.set_live(recorder, pacer),
+                None => {
+                    *slot = Some(Capture::live(
+                        recorder,
+                        pacer,
+                        &self.origin,
+                        &self.recorded_script(),
+                    ))
+                }
+            }
+        }
+        self.attach_log();
+    }
+
+    /// Finishes the file recording in progress, if any (a live view goes on).
+    pub fn stop_log(&mut self) -> Result<(), LogError> {
+        let mut slot = self.log.borrow_mut();
+        let Some(c) = slot.as_mut() else {
+            return Ok(());
+        };
+        if c.has_live() {
+            return match c.set_file(None) {
+                Some(r) => r.finish(),
+                None => Ok(()),
+            };
+        }
+        let c = slot.take();
+        drop(slot);
+        match c {
             Some(c) => c.finish(),
             None => Ok(()),
         }
     }
 
-    /// Finishes the recording in progress, if any.
-    pub fn stop_log(&mut self) -> Result<(), LogError> {
-        let old = self.log.borrow_mut().take();
-        match old {
+    /// Finishes everything: the file and the live view.
+    pub fn stop_capture(&mut self) -> Result<(), LogError> {
+        let c = self.log.borrow_mut().take();
+        match c {
             Some(c) => c.finish(),
             None => Ok(()),
         }
@@ -508,13 +611,56 @@ pub(super) fn line_of(ctx: &NativeCallContext) -> u32 {
 }
 
 /// The script position of a native call, as the controller's plain [`Origin`].
-pub(super) fn origin_of(ctx: &NativeCallContext) -> Origin {
+pub(crate) fn origin_of(ctx: &NativeCallContext) -> Origin {
     let pos = ctx.call_position();
     Origin {
         file: ctx.call_source().unwrap_or_default().to_string(),
         line: pos.line().unwrap_or(0) as u32,
         column: pos.position().unwrap_or(0) as u32,
     }
+}
+
+/// The text of a script error raised by a binding (without Rhai's position suffix).
+pub(crate) fn error_text(e: &rhai::EvalAltResult) -> String {
+    match e {
+        rhai::EvalAltResult::ErrorRuntime(v, _) => v.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// [`with_controller!`] for a command given at a script position: the controller gets it
+/// ([`Controller::set_origin`]) for the events of this command's motion, and so does the
+/// recording ([`crate::record::begin_command`]), which also logs the command's error with
+/// that line, caught by the script or not.
+macro_rules! with_controller_at {
+    ($cell:expr, $ctx:expr, |$c:ident| $body:expr) => {{
+        let origin = $crate::script::bindings::controller::origin_of(&$ctx);
+        let (log, r) = {
+            let mut guard = $cell
+                .try_borrow_mut()
+                .map_err(|_| $crate::script::bindings::fail("controller busy"))?;
+            let log = guard.log.clone();
+            let ctl = guard.controller()?;
+            ctl.set_origin(Some(origin.clone()));
+            $crate::record::begin_command(&log, &origin);
+            let r: Result<_, Box<rhai::EvalAltResult>> =
+                (|$c: &mut $crate::controller::Controller| $body)(&mut *ctl);
+            ctl.set_origin(None);
+            (log, r)
+        };
+        // What the command queued (its events, a blend completed) reaches the recording on
+        // the cell's clock while the recording still knows the command's line.
+        let r = match $crate::script::bindings::tasks::settle(&$cell, Some(&$ctx)) {
+            Ok(()) => r,
+            Err(e) => r.and(Err(e)),
+        };
+        let text = r
+            .as_ref()
+            .err()
+            .map(|e| $crate::script::bindings::controller::error_text(&**e));
+        $crate::record::end_command(&log, text.as_deref());
+        r
+    }};
 }
 
 /// Registers the controller functions, all sharing `cell`.
@@ -873,42 +1019,48 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
 
     // Taught points.
     let c = cell.clone();
-    engine.register_fn("teach", move |name: &str| -> Fallible<Map> {
-        with_controller!(c, |ctl| Ok(point_map(lift(ctl.teach(
-            name,
-            None,
-            None,
-            Default::default()
-        ))?)))
-    });
+    engine.register_fn(
+        "teach",
+        move |ctx: NativeCallContext, name: &str| -> Fallible<Map> {
+            with_controller_at!(c, ctx, |ctl| Ok(point_map(lift(ctl.teach(
+                name,
+                None,
+                None,
+                Default::default()
+            ))?)))
+        },
+    );
     let c = cell.clone();
-    engine.register_fn("teach", move |name: &str, extra: Map| -> Fallible<Map> {
-        let mut speed = None;
-        let mut zone = None;
-        let mut params = std::collections::BTreeMap::new();
-        for (k, v) in &extra {
-            match k.as_str() {
-                "speed" => speed = Some(num(v, "speed")?),
-                "zone" => zone = Some(num(v, "zone")?),
-                "params" => {
-                    let m = v
-                        .read_lock::<Map>()
-                        .ok_or_else(|| fail("params: expected a map"))?;
-                    for (pk, pv) in m.iter() {
-                        params.insert(pk.to_string(), dynamic_to_toml(pv, pk)?);
+    engine.register_fn(
+        "teach",
+        move |ctx: NativeCallContext, name: &str, extra: Map| -> Fallible<Map> {
+            let mut speed = None;
+            let mut zone = None;
+            let mut params = std::collections::BTreeMap::new();
+            for (k, v) in &extra {
+                match k.as_str() {
+                    "speed" => speed = Some(num(v, "speed")?),
+                    "zone" => zone = Some(num(v, "zone")?),
+                    "params" => {
+                        let m = v
+                            .read_lock::<Map>()
+                            .ok_or_else(|| fail("params: expected a map"))?;
+                        for (pk, pv) in m.iter() {
+                            params.insert(pk.to_string(), dynamic_to_toml(pv, pk)?);
+                        }
+                    }
+                    other => {
+                        return Err(fail(format!(
+                            "unknown teach option {other:?}: expected speed, zone, params"
+                        )))
                     }
                 }
-                other => {
-                    return Err(fail(format!(
-                        "unknown teach option {other:?}: expected speed, zone, params"
-                    )))
-                }
             }
-        }
-        with_controller!(c, |ctl| Ok(point_map(lift(
-            ctl.teach(name, speed, zone, params)
-        )?)))
-    });
+            with_controller_at!(c, ctx, |ctl| Ok(point_map(lift(
+                ctl.teach(name, speed, zone, params)
+            )?)))
+        },
+    );
     let c = cell.clone();
     engine.register_fn("point", move |name: &str| -> Fallible<Map> {
         with_controller!(c, |ctl| Ok(point_map(lift(ctl.point(name))?)))
@@ -923,10 +1075,11 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
     });
     let c = cell.clone();
     engine.register_fn("delete_point", move |name: &str| -> Fallible<()> {
-        with_controller!(c, |ctl| {
-            lift(ctl.remove_point(name))?;
-            Ok(())
-        })
+        with_controller!(c, |ctl| lift(ctl.remove_point(name)))?;
+        if let Ok(mut g) = c.try_borrow_mut() {
+            g.log_points();
+        }
+        Ok(())
     });
     let c = cell.clone();
     engine.register_fn("save_points", move |file: &str| -> Fallible<()> {
@@ -946,6 +1099,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             g.controller()?
                 .load_points_text(&text, &path.display().to_string()),
         )?;
+        g.log_points();
         Ok(n as rhai::INT)
     });
 }
@@ -1096,7 +1250,28 @@ fn trigger(g: &mut Cell, task: &str, i: usize, t: &Dynamic, line: u32) -> Fallib
 /// Runs a motion command on the current robot: parses its options, takes part in
 /// synchronised motion, plans it, records it in the executed program and runs it on the
 /// cell's clock; a move braked by an interrupt resumes to its target after the handler.
+///
+/// The recording learns the command's script position first ([`crate::record::begin_command`])
+/// and logs its error, caught by the script or not ([`crate::record::end_command`]).
 fn run_move(
+    c: &SharedCell,
+    ctx: &NativeCallContext,
+    opts: Option<&Map>,
+    mv: &dyn Fn(&mut Controller, &MoveOptions) -> Fallible<MoveReport>,
+) -> Fallible<Map> {
+    let log = c
+        .try_borrow()
+        .map_err(|_| fail("controller busy"))?
+        .log
+        .clone();
+    crate::record::begin_command(&log, &origin_of(ctx));
+    let r = run_move_inner(c, ctx, opts, mv);
+    let text = r.as_ref().err().map(|e| error_text(e));
+    crate::record::end_command(&log, text.as_deref());
+    r
+}
+
+fn run_move_inner(
     c: &SharedCell,
     ctx: &NativeCallContext,
     opts: Option<&Map>,
