@@ -40,3 +40,5 @@ mod live;
 mod repl;
 // Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
 mod picture;
+// Off-line programming: export to URScript and read back, cycle for cycle.
+mod export;

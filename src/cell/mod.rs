@@ -487,9 +487,17 @@ impl Cell {
                 .grippers
                 .iter()
                 .map(|d| format!("gripper {}", d.name))
-                .chain(self.conveyors.iter().map(|d| format!("conveyor {}", d.name)))
+                .chain(
+                    self.conveyors
+                        .iter()
+                        .map(|d| format!("conveyor {}", d.name)),
+                )
                 .chain(self.sensors.iter().map(|d| format!("sensor {}", d.name)))
-                .chain(self.sources.iter().map(|d| format!("part source {}", d.name)))
+                .chain(
+                    self.sources
+                        .iter()
+                        .map(|d| format!("part source {}", d.name)),
+                )
                 .collect(),
             cycle: self.dt,
             time: self.time,

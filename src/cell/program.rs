@@ -18,6 +18,17 @@ pub enum Step {
         config: String,
         /// Executed duration (s) as reported when the command returned.
         duration: Real,
+        /// The zone radius the controller used (m): the one asked for, clipped to half the
+        /// move's TCP path (`None`: exact stop).
+        zone_used: Option<Real>,
+        line: u32,
+    },
+    /// A motion command that failed (a collision, a limit on the way) and that the program
+    /// went on after (`try ... catch`): the robot may have moved part of the way, which no
+    /// controller program expresses.
+    Failed {
+        command: String,
+        message: String,
         line: u32,
     },
     /// `wait(seconds)`: a dwell at rest.
@@ -77,6 +88,7 @@ impl Step {
     pub fn line(&self) -> u32 {
         match self {
             Step::Move { line, .. }
+            | Step::Failed { line, .. }
             | Step::Wait { line, .. }
             | Step::WaitSignal { line, .. }
             | Step::WaitCondition { line, .. }

@@ -1,5 +1,6 @@
 //! The command line: argument parsing (clap) and the subcommands `run`, `repl`, `check`, `fk`,
-//! `ik`, `jacobian`, `log`, and the pictures `draw`, `plot` and `workspace`.
+//! `ik`, `jacobian`, `log`, the pictures `draw`, `plot` and `workspace`, and off-line
+//! programming: `export` and `import`.
 //!
 //! Exit codes: 0 success; 1 a script or exercise failed, or an IK target is unreachable;
 //! 2 bad usage or input (missing file, bad robot file, wrong joint count, bad matrix).
@@ -7,6 +8,7 @@
 mod batch;
 mod check;
 mod draw;
+mod export;
 mod fk;
 mod ik;
 mod jacobian;
@@ -233,6 +235,44 @@ enum Command {
         #[arg(short, long, value_name = "FILE")]
         output: Option<PathBuf>,
     },
+    /// Run a program and write what it executed as a robot controller program (URScript).
+    Export {
+        /// The robosim program (Rhai script) to run and export.
+        program: PathBuf,
+        /// The language: urscript (KRL and RAPID are not implemented yet).
+        #[arg(long, value_name = "LANGUAGE")]
+        to: String,
+        /// Directory for the written files (default: the current directory).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Only this robot's program (by its name in the cell; repeatable).
+        #[arg(long, value_name = "NAME")]
+        robot: Vec<String>,
+        /// Directory `use_robot("name")` reads `name.toml` from.
+        #[arg(long, value_name = "DIR", default_value = "robots")]
+        robots_dir: PathBuf,
+        /// Scene file (TOML) with the cell's objects; every move is checked against it.
+        #[arg(long, value_name = "FILE")]
+        scene: Option<PathBuf>,
+    },
+    /// Read a controller program (URScript .script) back and run it in the simulator.
+    Import {
+        /// The file to read (robosim reads URScript .script files).
+        file: PathBuf,
+        /// The robot (a name in the robots directory, e.g. `ur5`) for a file without a
+        /// robosim-setup line; overrides the one the line names.
+        #[arg(long, value_name = "NAME")]
+        robot: Option<String>,
+        /// Directory robot files are read from.
+        #[arg(long, value_name = "DIR", default_value = "robots")]
+        robots_dir: PathBuf,
+        /// Scene file (TOML) with the cell's objects; every move is checked against it.
+        #[arg(long, value_name = "FILE")]
+        scene: Option<PathBuf>,
+        /// Also write the robosim program the file was turned into.
+        #[arg(long, value_name = "FILE")]
+        rhai: Option<PathBuf>,
+    },
     /// Map the reachable and dexterous workspace in a plane (sampled IK and FK).
     Workspace {
         /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
@@ -372,6 +412,40 @@ pub fn run() -> anyhow::Result<ExitCode> {
             robot,
             output,
         } => plot::plot(&recording, &what, robot.as_deref(), output.as_deref()),
+        Command::Export {
+            program,
+            to,
+            output,
+            robot,
+            robots_dir,
+            scene,
+        } => export::export(export::ExportArgs {
+            program: &program,
+            to: &to,
+            out_dir: output.as_deref(),
+            robots: &robot,
+            options: robosim::script::ScriptOptions {
+                robots_dir,
+                scene,
+                ..Default::default()
+            },
+        }),
+        Command::Import {
+            file,
+            robot,
+            robots_dir,
+            scene,
+            rhai,
+        } => export::import_cmd(export::ImportArgs {
+            file: &file,
+            robot: robot.as_deref(),
+            rhai_out: rhai.as_deref(),
+            options: robosim::script::ScriptOptions {
+                robots_dir,
+                scene,
+                ..Default::default()
+            },
+        }),
         Command::Workspace {
             robot,
             plane,

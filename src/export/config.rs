@@ -44,9 +44,17 @@ pub fn config_of_status(s: u32) -> Config {
     let back = s & 1 != 0;
     let bit1 = s & 2 != 0;
     Config {
-        shoulder: Some(if back { Shoulder::Back } else { Shoulder::Front }),
+        shoulder: Some(if back {
+            Shoulder::Back
+        } else {
+            Shoulder::Front
+        }),
         elbow: Some(if bit1 ^ back { Elbow::Up } else { Elbow::Down }),
-        wrist: Some(if s & 4 != 0 { Wrist::Flip } else { Wrist::NoFlip }),
+        wrist: Some(if s & 4 != 0 {
+            Wrist::Flip
+        } else {
+            Wrist::NoFlip
+        }),
         turns: vec![],
     }
 }
@@ -71,7 +79,11 @@ pub fn config_of_cfx(cfx: i32) -> Config {
             Shoulder::Front
         }),
         elbow: Some(if cfx & 2 != 0 { Elbow::Down } else { Elbow::Up }),
-        wrist: Some(if cfx & 1 != 0 { Wrist::Flip } else { Wrist::NoFlip }),
+        wrist: Some(if cfx & 1 != 0 {
+            Wrist::Flip
+        } else {
+            Wrist::NoFlip
+        }),
         turns: vec![],
     }
 }
@@ -179,7 +191,12 @@ impl Solver {
     }
 
     /// Where a PTP to a bare pose goes: the solution closest to `start`.
-    pub fn closest(&mut self, world_from_tcp: &Pose, tool: &Pose, start: &[Real]) -> Option<Vec<Real>> {
+    pub fn closest(
+        &mut self,
+        world_from_tcp: &Pose,
+        tool: &Pose,
+        start: &[Real],
+    ) -> Option<Vec<Real>> {
         self.pick(world_from_tcp, tool, start, |_| true)
     }
 
@@ -192,7 +209,9 @@ impl Solver {
     ) -> Option<Vec<Real>> {
         let c = self.config_of(start)?;
         self.pick(world_from_tcp, tool, start, |s| {
-            s.config.shoulder == c.shoulder && s.config.elbow == c.elbow && s.config.wrist == c.wrist
+            s.config.shoulder == c.shoulder
+                && s.config.elbow == c.elbow
+                && s.config.wrist == c.wrist
         })
         .or_else(|| self.closest(world_from_tcp, tool, start))
     }
@@ -200,7 +219,9 @@ impl Solver {
 
 /// Whether decoding `decoded` (what the flags give) is the program's `goal` (to 1e-6 rad).
 pub fn written_reproduces(decoded: Option<&[Real]>, goal: &[Real]) -> bool {
-    decoded.is_some_and(|d| d.len() == goal.len() && d.iter().zip(goal).all(|(a, b)| (a - b).abs() < 1e-6))
+    decoded.is_some_and(|d| {
+        d.len() == goal.len() && d.iter().zip(goal).all(|(a, b)| (a - b).abs() < 1e-6)
+    })
 }
 
 #[cfg(test)]

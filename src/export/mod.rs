@@ -103,7 +103,11 @@ impl std::fmt::Display for Warning {
                 self.robot, self.line, self.command, self.message
             )
         } else {
-            write!(f, "robot {} ({}): {}", self.robot, self.command, self.message)
+            write!(
+                f,
+                "robot {} ({}): {}",
+                self.robot, self.command, self.message
+            )
         }
     }
 }
@@ -137,11 +141,7 @@ pub enum ExportError {
 
 /// Writes each robot's executed program of `run` in `language`. `only`: the robots to write
 /// (default: every robot whose program did something). The files are named after the robot.
-pub fn export(
-    run: &CellRun,
-    language: Language,
-    only: &[String],
-) -> Result<Export, ExportError> {
+pub fn export(run: &CellRun, language: Language, only: &[String]) -> Result<Export, ExportError> {
     let mut robots: Vec<&RobotRun> = run
         .robots
         .iter()
@@ -171,6 +171,17 @@ pub fn export(
     let mut out = Export::default();
     for w in &io.warnings {
         out.warnings.push(w.clone());
+    }
+    if !run.devices.is_empty() {
+        out.warnings.push(Warning {
+            robot: "cell".into(),
+            line: 0,
+            command: "devices".into(),
+            message: format!(
+                "the cell's devices ({}) are not part of a robot program: they are not exported, and a read-back runs without them",
+                run.devices.join(", ")
+            ),
+        });
     }
     for r in robots {
         let ctx = Context {
@@ -273,7 +284,8 @@ pub fn arc_length(a: Vec3, b: Vec3, c: Vec3) -> Option<Real> {
     if nn < 1e-18 {
         return None;
     }
-    let centre = a + (n.cross(&ab) * ac.norm_squared() + ac.cross(&n) * ab.norm_squared()) / (2.0 * nn);
+    let centre =
+        a + (n.cross(&ab) * ac.norm_squared() + ac.cross(&n) * ab.norm_squared()) / (2.0 * nn);
     let r = (a - centre).norm();
     let ua = (a - centre) / r;
     let angle = |p: Vec3| {
@@ -419,6 +431,15 @@ pub fn num(x: Real, decimals: usize) -> String {
     }
 }
 
+/// The shortest decimal text that reads back as the same `f64`, without an exponent
+/// (`0.1`, `-2.5`, `3`, `0.0000001`); `-0` is written `0`.
+pub fn exact(x: Real) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    format!("{x}")
+}
+
 /// Millimetres from metres, 6 decimals (1 nm).
 pub fn mm(x: Real) -> String {
     num(x * 1000.0, 6)
@@ -430,9 +451,10 @@ pub fn deg(x: Real) -> String {
 }
 
 /// The step's command name for warnings.
-pub fn command_of(s: &Step) -> &'static str {
+pub fn command_of(s: &Step) -> &str {
     match s {
         Step::Move { command, .. } => command,
+        Step::Failed { command, .. } => command,
         Step::Wait { .. } => "wait",
         Step::WaitSignal { .. } => "wait_in",
         Step::WaitCondition { .. } => "wait_until",
@@ -456,4 +478,192 @@ pub fn ident(name: &str) -> String {
         s.insert(0, 'n');
     }
     s
+}
+
+// ------------------------------------------------------------------ reading back
+
+/// Why a file was not read back.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ImportError {
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+    #[error("{origin}: {message}")]
+    Setup { origin: String, message: String },
+    #[error("{origin}: reading {language} back is not implemented yet (robosim reads URScript .script files)")]
+    NotImplemented {
+        origin: String,
+        language: &'static str,
+    },
+}
+
+pub use program::ParseError;
+pub use rhai::{ImportSetup, KnownSignal, RhaiProgram, RobotSetup};
+
+/// A file read back: the program and the robosim program generated from it.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    pub program: Program,
+    pub setup: ImportSetup,
+    pub rhai: RhaiProgram,
+}
+
+/// Reads the controller program `text` (named `origin` in messages) and turns it into a
+/// robosim program. The robot comes from the file's `robosim-setup` line, or `robot` (a
+/// robot file name in `robots_dir`, such as `ur5`), which takes precedence.
+pub fn import(
+    text: &str,
+    origin: &str,
+    robots_dir: &std::path::Path,
+    robot: Option<&str>,
+) -> Result<Imported, ImportError> {
+    let language = Language::of_file(std::path::Path::new(origin)).unwrap_or(Language::UrScript);
+    if language != Language::UrScript {
+        return Err(ImportError::NotImplemented {
+            origin: origin.to_string(),
+            language: language.name(),
+        });
+    }
+    let setup_err = |message: String| ImportError::Setup {
+        origin: origin.to_string(),
+        message,
+    };
+    // The setup line first: the robot's joint maxima are needed to read movej's v and a.
+    let (_, comments) = lex::tokenize(text, origin, &urscript::RULES)?;
+    let setup = lex::setup_of(&comments, origin)?;
+    let model_file = robot
+        .map(str::to_string)
+        .or_else(|| setup.model.clone())
+        .ok_or_else(|| {
+            setup_err(
+                "the file has no robosim-setup line naming its robot: give one with --robot NAME"
+                    .into(),
+            )
+        })?;
+    let bare = model_file.strip_suffix(".toml").unwrap_or(&model_file);
+    let ok_char = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+    if bare.is_empty() || !bare.chars().all(ok_char) {
+        return Err(setup_err(format!(
+            "robot {model_file:?}: expected a bare robot name such as \"ur5\" (a file NAME.toml in {})",
+            robots_dir.display()
+        )));
+    }
+    let path = robots_dir.join(format!("{bare}.toml"));
+    let mut model = crate::model::load_robot(&path).map_err(|e| setup_err(e.to_string()))?;
+    let (vmax, amax) = joint_maxima(&model);
+    let program = urscript::read(text, origin, vmax, amax)?;
+    let placement = setup.base.unwrap_or_else(Pose::identity);
+    let tool = model.tool;
+    model.base = placement * model.base;
+    let joints = match &setup.joints {
+        Some(q) if q.len() == model.joints.len() => q.clone(),
+        Some(q) => {
+            return Err(setup_err(format!(
+                "robosim-setup: {} joint values for {} with {} joints",
+                q.len(),
+                model.name,
+                model.joints.len()
+            )))
+        }
+        None => crate::controller::Controller::new(model.clone())
+            .shown_joints()
+            .to_vec(),
+    };
+    let robot_name = setup.robot.clone().unwrap_or_else(|| model.name.clone());
+    let robot_setup = RobotSetup {
+        name: robot_name.clone(),
+        model_file: path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(&model_file)
+            .to_string(),
+        model,
+        placement,
+        tool,
+        joints,
+        in_cell: false,
+    };
+    let signals = setup
+        .signals
+        .iter()
+        .map(|s| KnownSignal {
+            name: s.name.clone(),
+            kind: s.kind.clone(),
+            // A signal of a device or another robot is the cell's in the read-back (only
+            // this robot is there).
+            owner: if s.owner == robot_name {
+                s.owner.clone()
+            } else {
+                "cell".into()
+            },
+            port: Some(s.port),
+            initial: s.initial,
+            in_cell: false,
+        })
+        .collect();
+    let import_setup = ImportSetup {
+        cell_file: None,
+        robots: vec![robot_setup],
+        signals,
+    };
+    let rhai = rhai::to_rhai(std::slice::from_ref(&program), &import_setup)?;
+    Ok(Imported {
+        program,
+        setup: import_setup,
+        rhai,
+    })
+}
+
+/// The joint speed and acceleration maxima movej's `v` and `a` are read against: common to
+/// every joint, else the smallest (as the writer writes them).
+pub fn joint_maxima(model: &crate::model::RobotModel) -> (Real, Real) {
+    let j = &model.joints;
+    (
+        j.iter()
+            .map(|j| j.max_velocity)
+            .fold(Real::INFINITY, Real::min),
+        j.iter()
+            .map(|j| j.max_acceleration)
+            .fold(Real::INFINITY, Real::min),
+    )
+}
+
+/// How a read-back's joints compare with the original run's, cycle by cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceComparison {
+    /// Cycles in the original and in the read-back.
+    pub cycles: (usize, usize),
+    /// The largest joint difference over the cycles both have (rad / m).
+    pub max_difference: Real,
+    /// The first cycle (0-based) whose joints differ by more than the tolerance.
+    pub first_difference: Option<usize>,
+}
+
+impl TraceComparison {
+    /// Same number of cycles and no cycle beyond the tolerance.
+    pub fn same(&self) -> bool {
+        self.cycles.0 == self.cycles.1 && self.first_difference.is_none()
+    }
+}
+
+/// Compares two traces of `dof` values a cycle ([`RobotRun::trace`]) to `tol`.
+pub fn compare_traces(a: &[Real], b: &[Real], dof: usize, tol: Real) -> TraceComparison {
+    let dof = dof.max(1);
+    let mut max_difference: Real = 0.0;
+    let mut first_difference = None;
+    for (k, (x, y)) in a.chunks(dof).zip(b.chunks(dof)).enumerate() {
+        let d = x
+            .iter()
+            .zip(y)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, Real::max);
+        max_difference = max_difference.max(d);
+        if d > tol && first_difference.is_none() {
+            first_difference = Some(k);
+        }
+    }
+    TraceComparison {
+        cycles: (a.len() / dof, b.len() / dof),
+        max_difference,
+        first_difference,
+    }
 }

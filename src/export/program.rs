@@ -88,13 +88,29 @@ pub enum Instr {
     Base(Pose),
     /// The speed override (%).
     Override(Real),
-    Ptp { target: PtpTarget, motion: Motion },
-    Lin { target: Pose, motion: Motion },
-    Circ { via: Pose, target: Pose, motion: Motion },
+    Ptp {
+        target: PtpTarget,
+        motion: Motion,
+    },
+    Lin {
+        target: Pose,
+        motion: Motion,
+    },
+    Circ {
+        via: Pose,
+        target: Pose,
+        motion: Motion,
+    },
     /// A dwell (s).
     Wait(Real),
-    Set { io: IoRef, value: Real },
-    Pulse { io: IoRef, seconds: Real },
+    Set {
+        io: IoRef,
+        value: Real,
+    },
+    Pulse {
+        io: IoRef,
+        seconds: Real,
+    },
     /// Wait until `io` has `value`; at most `timeout` s (an error then, or with `flag` the
     /// program goes on).
     WaitIn {
@@ -104,8 +120,14 @@ pub enum Instr {
         flag: bool,
     },
     /// A barrier with the tasks named (robot names).
-    Sync { name: String, tasks: Vec<String> },
-    SyncMovesOn { name: String, tasks: Vec<String> },
+    Sync {
+        name: String,
+        tasks: Vec<String>,
+    },
+    SyncMovesOn {
+        name: String,
+        tasks: Vec<String>,
+    },
     SyncMovesOff,
 }
 

@@ -76,7 +76,12 @@ struct Gen {
 
 impl Gen {
     fn push(&mut self, indent: usize, s: String, at: Option<(String, u32, u32)>) {
-        self.lines.push(format!("{}{s}", "    ".repeat(indent)));
+        let note = match &at {
+            Some((file, line, column)) => format!("  // {file}:{line}:{column}"),
+            None => String::new(),
+        };
+        self.lines
+            .push(format!("{}{s}{note}", "    ".repeat(indent)));
         self.map.push(at);
     }
 }
@@ -268,7 +273,11 @@ fn body(
                         }
                         format!("move_ptp({}{opts});", pose(t))
                     }
-                    PtpTarget::Kuka { pose: t, status, turn } => {
+                    PtpTarget::Kuka {
+                        pose: t,
+                        status,
+                        turn,
+                    } => {
                         let sv = solver.as_mut().ok_or_else(|| {
                             err(format!("robot {} has no closed-form IK: Status and Turn name no solution; give the target as joints (E6AXIS)", r.model.name))
                         })?;
@@ -349,12 +358,20 @@ fn body(
             Instr::Sync { name, tasks } => format!(
                 "wait_sync({}, [{}]);",
                 quote(name),
-                tasks.iter().map(|t| quote(t)).collect::<Vec<_>>().join(", ")
+                tasks
+                    .iter()
+                    .map(|t| quote(t))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             Instr::SyncMovesOn { name, tasks } => format!(
                 "sync_moves_on({}, [{}]);",
                 quote(name),
-                tasks.iter().map(|t| quote(t)).collect::<Vec<_>>().join(", ")
+                tasks
+                    .iter()
+                    .map(|t| quote(t))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             Instr::SyncMovesOff => "sync_moves_off();".into(),
         };
@@ -375,7 +392,10 @@ fn options(
     m: &Motion,
     io: &mut dyn FnMut(&IoRef, bool) -> Result<(String, bool), ParseError>,
 ) -> Result<String, ParseError> {
-    let mut o = vec![format!("speed: {}", f(m.speed)), format!("accel: {}", f(m.accel))];
+    let mut o = vec![
+        format!("speed: {}", f(m.speed)),
+        format!("accel: {}", f(m.accel)),
+    ];
     if let Some(z) = m.zone {
         o.push(format!("zone: {}", f(z)));
     }

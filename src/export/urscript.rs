@@ -19,25 +19,23 @@
 //! is folded into `v` and `a`), jerk-limited profiles, waits with a timeout.
 
 use super::lex::{self, Cursor, Rules, Tok};
-use super::program::{
-    IoRef, Motion, ParseError, Program, PtpTarget, Stmt,
-};
+use super::program::{IoRef, Motion, ParseError, Program, PtpTarget, Stmt};
 use super::{command_of, Context, ExportError, File, Instr, Language, Warning};
 use crate::cell::{SignalKind, Step};
 use crate::controller::TriggerAt;
-use crate::math::{
-    pose_from_parts, rotation_from_rotvec, rotvec_from_rotation, Pose, Real, Vec3,
-};
+use crate::math::{pose_from_parts, rotation_from_rotvec, rotvec_from_rotation, Pose, Real, Vec3};
 use crate::motion::ProfileKind;
 
-const RULES: Rules = Rules {
+pub(super) const RULES: Rules = Rules {
     comment: '#',
     ident_extra: "",
     line_comment_start: None,
 };
 
+/// A number as URScript text: the shortest decimal that reads back as the same `f64`
+/// (never in exponent notation), so a read-back moves exactly as the original.
 fn n(x: Real) -> String {
-    super::num(x, 12)
+    super::exact(x)
 }
 
 /// `p[x, y, z, rx, ry, rz]`.
@@ -72,14 +70,14 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
     let (vmax, amax) = limits.unwrap_or_else(|| {
         let j = &r.model.joints;
         (
-            j.iter().map(|j| j.max_velocity).fold(Real::INFINITY, Real::min),
+            j.iter()
+                .map(|j| j.max_velocity)
+                .fold(Real::INFINITY, Real::min),
             j.iter()
                 .map(|j| j.max_acceleration)
                 .fold(Real::INFINITY, Real::min),
         )
     });
-    let lengths = ctx.move_lengths();
-    let mut k = 0;
     let mut tool: Option<Pose> = None;
     let mut pulses = 0;
     let mut warned_limits = false;
@@ -89,9 +87,12 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
         let line = s.line();
         let cmd = command_of(s);
         match s {
-            Step::Move { command, spec, .. } => {
-                let len = lengths.get(k).copied().unwrap_or(0.0);
-                k += 1;
+            Step::Move {
+                command,
+                spec,
+                zone_used,
+                ..
+            } => {
                 if tool != Some(spec.tool) {
                     out.push(format!("  set_tcp({})", pose_text(&spec.tool)));
                     tool = Some(spec.tool);
@@ -113,10 +114,28 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
                         .get(t.id as usize)
                         .map(|a| format!("{} = {}", a.signal, a.value))
                         .unwrap_or_default();
-                    ctx.warn(&mut w, line, cmd, format!("URScript has no path triggers: {what} at {:?} is written as a comment", t.at));
-                    out.push(format!("  # path trigger not expressible in URScript: {what} at {:?}", t.at));
+                    ctx.warn(
+                        &mut w,
+                        line,
+                        cmd,
+                        format!(
+                            "URScript has no path triggers: {what} at {:?} is written as a comment",
+                            t.at
+                        ),
+                    );
+                    out.push(format!(
+                        "  # path trigger not expressible in URScript: {what} at {:?}",
+                        t.at
+                    ));
                 }
-                let r_blend = spec.zone.map(|z| z.min(len / 2.0)).unwrap_or(0.0);
+                // The controller clips a zone to half the move's TCP path (so do UR's blend
+                // rules: two blends may not overlap); the radius it used is written.
+                let r_blend = zone_used.unwrap_or(0.0);
+                if let Some(z) = spec.zone {
+                    if z > r_blend {
+                        ctx.warn(&mut w, line, cmd, format!("the zone of {} m is more than half the move: written as the blend radius the controller used, r={}", n(z), n(r_blend)));
+                    }
+                }
                 let blend = if r_blend > 0.0 {
                     format!(", r={}", n(r_blend))
                 } else {
@@ -164,6 +183,12 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
                     }
                 }
             }
+            Step::Failed { message, .. } => {
+                ctx.warn(&mut w, line, cmd, format!("the move failed in the simulator and the program went on ({message}): not written; if the robot moved part of the way before the failure, that part is not in the exported program"));
+                out.push(format!(
+                    "  # line {line}: {cmd} failed in the simulator and was caught: not written"
+                ));
+            }
             Step::Wait { seconds, .. } => out.push(format!("  sleep({})", n(*seconds))),
             Step::WaitSignal {
                 signal,
@@ -173,11 +198,21 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
                 ..
             } => {
                 let Some((kind, port)) = ctx.io.port(signal) else {
-                    ctx.warn(&mut w, line, cmd, format!("unknown signal {signal}: left out"));
+                    ctx.warn(
+                        &mut w,
+                        line,
+                        cmd,
+                        format!("unknown signal {signal}: left out"),
+                    );
                     continue;
                 };
                 if !kind.is_digital() {
-                    ctx.warn(&mut w, line, cmd, format!("a wait for analog {signal}: not expressible as a wait; left out"));
+                    ctx.warn(
+                        &mut w,
+                        line,
+                        cmd,
+                        format!("a wait for analog {signal}: not expressible as a wait; left out"),
+                    );
                     continue;
                 }
                 if timeout.is_some() {
@@ -198,7 +233,12 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
                 out.push("  end".into());
             }
             Step::WaitCondition { .. } => {
-                ctx.warn(&mut w, line, cmd, "a wait for a script condition: not expressible; written as a comment".into());
+                ctx.warn(
+                    &mut w,
+                    line,
+                    cmd,
+                    "a wait for a script condition: not expressible; written as a comment".into(),
+                );
                 out.push(format!("  # wait_until (line {line}): a script condition"));
             }
             Step::SetSignal { signal, value, .. } => match ctx.io.port(signal) {
@@ -210,7 +250,12 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
                     ctx.warn(&mut w, line, cmd, format!("analog output {signal}: URScript's set_standard_analog_out takes 0 … 1 (a fraction of the range); {value} is written as it is"));
                     out.push(format!("  set_standard_analog_out({p}, {})", n(*value)));
                 }
-                _ => ctx.warn(&mut w, line, cmd, format!("{signal} is not an output: left out")),
+                _ => ctx.warn(
+                    &mut w,
+                    line,
+                    cmd,
+                    format!("{signal} is not an output: left out"),
+                ),
             },
             Step::Pulse {
                 signal, seconds, ..
@@ -229,15 +274,24 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
             }
             Step::Sync { name, tasks, .. } => {
                 ctx.warn(&mut w, line, cmd, format!("URScript has no synchronisation between robots: the barrier {name:?} with {} is written as a comment", tasks.join(", ")));
-                out.push(format!("  # barrier {name:?} with {} (not expressible in URScript)", tasks.join(", ")));
+                out.push(format!(
+                    "  # barrier {name:?} with {} (not expressible in URScript)",
+                    tasks.join(", ")
+                ));
             }
             Step::SyncMoves { name, on, .. } => {
                 ctx.warn(&mut w, line, cmd, format!("URScript has no synchronised motion of several robots: {} of group {name:?} is written as a comment", if *on { "sync_moves_on" } else { "sync_moves_off" }));
-                out.push(format!("  # {} {name:?} (not expressible in URScript)", command_of(s)));
+                out.push(format!(
+                    "  # {} {name:?} (not expressible in URScript)",
+                    command_of(s)
+                ));
             }
             Step::Zone { name, .. } => {
                 ctx.warn(&mut w, line, cmd, format!("URScript has no shared zones between robots: {name:?} is written as a comment"));
-                out.push(format!("  # {} {name:?} (not expressible in URScript)", command_of(s)));
+                out.push(format!(
+                    "  # {} {name:?} (not expressible in URScript)",
+                    command_of(s)
+                ));
             }
         }
         let _ = i;
@@ -613,7 +667,12 @@ impl Reader<'_> {
         Ok(())
     }
 
-    fn run_thread(&mut self, out: &mut Vec<Stmt>, line: u32, column: u32) -> Result<(), ParseError> {
+    fn run_thread(
+        &mut self,
+        out: &mut Vec<Stmt>,
+        line: u32,
+        column: u32,
+    ) -> Result<(), ParseError> {
         let name = self.c.ident("a thread's name")?;
         self.c.expect_sym("(")?;
         self.c.expect_sym(")")?;
@@ -650,7 +709,9 @@ impl Reader<'_> {
                 out[last].instr = Instr::Pulse { io, seconds: t };
                 Ok(())
             }
-            _ => Err(err(format!("thread {name}: a pulse thread must follow setting its output True"))),
+            _ => Err(err(format!(
+                "thread {name}: a pulse thread must follow setting its output True"
+            ))),
         }
     }
 
@@ -719,13 +780,16 @@ impl Reader<'_> {
             return Ok((pos, kw));
         }
         loop {
-            if matches!(self.c.peek().tok, Tok::Ident(_)) && self.c.peek_at(1).tok == Tok::Sym("=") {
+            if matches!(self.c.peek().tok, Tok::Ident(_)) && self.c.peek_at(1).tok == Tok::Sym("=")
+            {
                 let k = self.c.ident("a parameter")?;
                 self.c.expect_sym("=")?;
                 kw.push((k, self.expr()?));
             } else {
                 if !kw.is_empty() {
-                    return Err(self.c.unexpected("a named argument (name=value) after named ones"));
+                    return Err(self
+                        .c
+                        .unexpected("a named argument (name=value) after named ones"));
                 }
                 pos.push(self.expr()?);
             }

@@ -215,6 +215,7 @@ fn run(
         g.origin = origin.to_string();
         g.log_rate = opts.log_rate;
         g.cell.set_trace(opts.trace);
+        g.deadline = opts.timeout.map(|t| (Instant::now() + t, t));
         if let Some(view) = &opts.live {
             g.start_live(view);
         }

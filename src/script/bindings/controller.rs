@@ -54,6 +54,9 @@ pub struct Cell {
     pub log_rate: RecordRate,
     /// The program's name, for the recording's metadata.
     pub origin: String,
+    /// When the run's wall-clock limit (`ScriptOptions::timeout`) is up, and the limit: a
+    /// wait that advances the clock checks it (it runs no script operations).
+    pub deadline: Option<(std::time::Instant, std::time::Duration)>,
 }
 
 pub type SharedCell = Rc<RefCell<Cell>>;
@@ -76,6 +79,7 @@ impl Cell {
             robot_file: String::new(),
             log_rate: RecordRate::default(),
             origin: String::new(),
+            deadline: None,
         }))
     }
 
@@ -1366,6 +1370,7 @@ fn run_move_inner(
                             spec: Box::new(r.spec.clone()),
                             config,
                             duration: r.duration,
+                            zone_used: r.zone,
                             line,
                         };
                         g.cell.record(&task, step);
@@ -1373,6 +1378,14 @@ fn run_move_inner(
                     r
                 }
                 Err(e) => {
+                    if resume.is_none() {
+                        let step = Step::Failed {
+                            command: ctx.fn_name().to_string(),
+                            message: error_text(&e),
+                            line,
+                        };
+                        g.cell.record(&task, step);
+                    }
                     drop(g);
                     // The cycles before the failure still run on the clock.
                     tasks::settle(c, Some(ctx))?;

@@ -281,6 +281,13 @@ fn step_map(s: &Step) -> Map {
             );
             "move"
         }
+        Step::Failed {
+            command, message, ..
+        } => {
+            m.insert("command".into(), command.clone().into());
+            m.insert("message".into(), message.clone().into());
+            "failed"
+        }
         Step::Wait { seconds, .. } => {
             m.insert("seconds".into(), Dynamic::from_float(*seconds));
             "wait"

@@ -171,9 +171,22 @@ fn mark_evaluated(cell: &SharedCell, task: &str, now: f64) {
 }
 
 /// One cycle of the clock from the main program (no tasks running): a deadlock (the main
-/// program waits and nothing can change) is an error, as is an error of the cell.
+/// program waits and nothing can change) is an error, as is an error of the cell. Ctrl-C and
+/// the run's wall-clock limit stop a wait too (it runs no script operations to stop at).
 fn advance(cell: &SharedCell) -> Fallible<()> {
     let mut g = cell.borrow_mut();
+    if crate::script::interrupt_flag().load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(fail("script stopped: interrupted while waiting"));
+    }
+    if let Some((at, t)) = g.deadline {
+        if std::time::Instant::now() >= at {
+            return Err(fail(format!(
+                "script stopped: timeout after {} s (waiting at t = {:.3} s simulated)",
+                t.as_secs_f64(),
+                g.cell.time()
+            )));
+        }
+    }
     if let Some(d) = g.cell.deadlock() {
         return Err(fail(deadlock_message(&d, g.cell.time())));
     }

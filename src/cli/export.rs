@@ -1,0 +1,244 @@
+//! `robosim export PROGRAM --to LANGUAGE` and `robosim import FILE`: off-line programming.
+//!
+//! Export runs the program in the simulator with every check on and writes what was
+//! executed (the library's [`robosim::export`]); a program that fails writes nothing. Import
+//! reads a controller program back, turns it into a robosim program and runs that.
+//! Only URScript is written and read so far: `--to krl` and `--to rapid` are refused.
+
+use super::run::render_error;
+use robosim::export::{import, ImportError, Language};
+use robosim::script::{run_file, run_source, PrintSink, ScriptOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::rc::Rc;
+
+/// What `robosim export` was asked.
+pub struct ExportArgs<'a> {
+    pub program: &'a Path,
+    pub to: &'a str,
+    pub out_dir: Option<&'a Path>,
+    /// Robots to write (default: every robot that ran a program).
+    pub robots: &'a [String],
+    pub options: ScriptOptions,
+}
+
+fn stdout_sink() -> PrintSink {
+    Rc::new(|s: &str| {
+        let _ = writeln!(std::io::stdout().lock(), "{s}");
+    })
+}
+
+/// The language `--to` names, if robosim writes it.
+fn language(to: &str) -> Result<Language, String> {
+    match Language::parse(to) {
+        Some(Language::UrScript) => Ok(Language::UrScript),
+        Some(l) => Err(format!(
+            "--to {to}: the {} export is not implemented yet; robosim writes URScript only (--to urscript)",
+            l.name()
+        )),
+        None => Err(format!(
+            "--to {to}: unknown language; robosim writes URScript (--to urscript); KRL and RAPID are not implemented yet"
+        )),
+    }
+}
+
+pub fn export(a: ExportArgs) -> anyhow::Result<ExitCode> {
+    let lang = match language(a.to) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let options = ScriptOptions {
+        trace: true,
+        ..a.options.clone()
+    };
+    let started = std::time::Instant::now();
+    let report = match run_file(a.program, &options, stdout_sink()) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{}", render_error(&e));
+            eprintln!(
+                "nothing exported: {} failed in the simulator",
+                a.program.display()
+            );
+            return Ok(ExitCode::from(1));
+        }
+    };
+    let run = report.cell.unwrap_or_default();
+    let out = match robosim::export::export(&run, lang, a.robots) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            eprintln!("nothing exported");
+            return Ok(ExitCode::from(1));
+        }
+    };
+    let dir = a
+        .out_dir
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    for w in &out.warnings {
+        eprintln!("warning: {}: {w}", a.program.display());
+    }
+    for f in &out.files {
+        let path = dir.join(&f.name);
+        std::fs::write(&path, &f.text)
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    println!(
+        "exported {} robot program(s) as {}, {} warning(s)",
+        out.programs.len(),
+        lang.name(),
+        out.warnings.len()
+    );
+    // The read-back gets ten times the original's wall-clock time (at least 10 s): a wait
+    // for a signal only a device or another robot sets would wait for ever without them.
+    let limit = (started.elapsed() * 10).max(std::time::Duration::from_secs(10));
+    let check = ScriptOptions {
+        timeout: Some(limit),
+        ..options
+    };
+    verify(&run, &out, &dir, &check);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Reads the written program back, runs it and compares its joints at every cycle with the
+/// run's: the export's own proof, reported (a difference is a warning, the files stay).
+fn verify(
+    run: &robosim::cell::CellRun,
+    out: &robosim::export::Export,
+    dir: &Path,
+    options: &ScriptOptions,
+) {
+    let [file] = out.programs.as_slice() else {
+        println!(
+            "read-back not checked: several robots (each program alone would wait for the others)"
+        );
+        return;
+    };
+    let path = dir.join(file);
+    let origin = path.display().to_string();
+    let Some(text) = out.files.iter().find(|f| &f.name == file).map(|f| &f.text) else {
+        return;
+    };
+    let Some(robot) = run
+        .robots
+        .iter()
+        .find(|r| r.active || !r.program.is_empty())
+    else {
+        return;
+    };
+    let back = import(text, &origin, &options.robots_dir, None)
+        .map_err(|e| e.to_string())
+        .and_then(|i| {
+            run_source(&i.rhai.source, &origin, options, Rc::new(|_: &str| {}))
+                .map_err(|e| located(&e, &i.rhai))
+        });
+    let back = match back {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("warning: {origin}: the read-back does not run: {e}");
+            return;
+        }
+    };
+    let Some(b) = back
+        .cell
+        .as_ref()
+        .and_then(|c| c.robots.iter().find(|r| r.active || !r.program.is_empty()))
+    else {
+        eprintln!("warning: {origin}: the read-back moved no robot");
+        return;
+    };
+    let dof = robot.model.joints.len();
+    let c = robosim::export::compare_traces(&robot.trace, &b.trace, dof, 1e-6);
+    let dt = run.cycle;
+    if c.same() {
+        println!(
+            "read back: {origin} moves the same {} cycles ({:.3} s), joints within {:.1e} rad",
+            c.cycles.0,
+            c.cycles.0 as f64 * dt,
+            c.max_difference
+        );
+    } else {
+        let from = c
+            .first_difference
+            .map(|k| format!(", from cycle {k} (t = {:.3} s)", (k + 1) as f64 * dt))
+            .unwrap_or_default();
+        eprintln!(
+            "warning: {origin}: the read-back differs from the run: {} cycles against {}, joints up to {:.3e} rad apart{from}",
+            c.cycles.1, c.cycles.0, c.max_difference
+        );
+    }
+}
+
+/// What `robosim import` was asked.
+pub struct ImportArgs<'a> {
+    pub file: &'a Path,
+    /// A robot file name in the robots directory, for files without a setup line.
+    pub robot: Option<&'a str>,
+    /// Write the generated robosim program here.
+    pub rhai_out: Option<&'a Path>,
+    pub options: ScriptOptions,
+}
+
+pub fn import_cmd(a: ImportArgs) -> anyhow::Result<ExitCode> {
+    let origin = a.file.display().to_string();
+    let text = match std::fs::read_to_string(a.file) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read {origin}: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let imported = match import(&text, &origin, &a.options.robots_dir, a.robot) {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("error: {e}");
+            if let ImportError::Parse(p) = &e {
+                if let Some(src) = text.lines().nth((p.line as usize).saturating_sub(1)) {
+                    let num = p.line.to_string();
+                    let pad = " ".repeat(num.len());
+                    let caret = " ".repeat((p.column as usize).saturating_sub(1));
+                    eprintln!("{pad} |\n{num} | {src}\n{pad} | {caret}^");
+                }
+            }
+            return Ok(ExitCode::from(2));
+        }
+    };
+    for (line, note) in &imported.program.ignored {
+        eprintln!("note: {origin}:{line}: {note}");
+    }
+    if let Some(out) = a.rhai_out {
+        std::fs::write(out, &imported.rhai.source)
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
+        println!("wrote {}", out.display());
+    }
+    let generated = format!("{origin} (as robosim)");
+    match run_source(&imported.rhai.source, &generated, &a.options, stdout_sink()) {
+        Ok(report) => {
+            if let (Some(robot), Some(t)) = (&report.robot, report.time) {
+                println!("{origin}: ran on {robot} in {t:.3} s");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            eprintln!("error: {}", located(&e, &imported.rhai));
+            Ok(ExitCode::from(1))
+        }
+    }
+}
+
+/// A run-time error of a generated program, at the instruction of the file its line came
+/// from (`file:line:column: message`).
+fn located(e: &robosim::script::ScriptError, rhai: &robosim::export::RhaiProgram) -> String {
+    match e.line.and_then(|l| rhai.origin_of(l)) {
+        Some((file, line, column)) => format!("{file}:{line}:{column}: {}", e.message),
+        None => e.to_string(),
+    }
+}
