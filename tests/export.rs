@@ -499,3 +499,18 @@ fn cli_import_parse_error_shows_the_line_and_a_caret() {
     );
     assert!(e.contains("2 |   movej([0, 0, 0, 0, 0, 0]) )"), "{e}");
 }
+
+#[test]
+fn a_changed_interpolation_cycle_is_a_warning() {
+    let report = run_text(
+        "use_robot(\"ur5\");\nset_cycle(0.008);\nmove_joints([0.3, -1.3, 1.4, -1.6, -1.5, 0.4]);\n",
+    );
+    let out = urscript(&report);
+    assert!(
+        out.warnings
+            .iter()
+            .any(|w| w.command == "set_cycle" && w.message.contains("0.008 s")),
+        "{:?}",
+        out.warnings
+    );
+}

@@ -462,6 +462,7 @@ impl Cell {
                     start_tool: r.start.1,
                     start_base: r.start.2,
                     start_time: r.start.3,
+                    cycle: r.controller.interpolation_cycle(),
                     active: r.task.active,
                     program: r.program.clone(),
                     trace: r.trace.clone().unwrap_or_default(),

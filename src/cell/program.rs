@@ -113,6 +113,8 @@ pub struct RobotRun {
     pub start_tool: Pose,
     pub start_base: Pose,
     pub start_time: Real,
+    /// Its controller's interpolation cycle at the end (s).
+    pub cycle: Real,
     /// A program ran on it (the main program's robot or a task).
     pub active: bool,
     pub program: Vec<Step>,

@@ -266,9 +266,6 @@ enum Command {
         /// Directory robot files are read from.
         #[arg(long, value_name = "DIR", default_value = "robots")]
         robots_dir: PathBuf,
-        /// Scene file (TOML) with the cell's objects; every move is checked against it.
-        #[arg(long, value_name = "FILE")]
-        scene: Option<PathBuf>,
         /// Also write the robosim program the file was turned into.
         #[arg(long, value_name = "FILE")]
         rhai: Option<PathBuf>,
@@ -434,7 +431,6 @@ pub fn run() -> anyhow::Result<ExitCode> {
             file,
             robot,
             robots_dir,
-            scene,
             rhai,
         } => export::import_cmd(export::ImportArgs {
             file: &file,
@@ -442,7 +438,6 @@ pub fn run() -> anyhow::Result<ExitCode> {
             rhai_out: rhai.as_deref(),
             options: robosim::script::ScriptOptions {
                 robots_dir,
-                scene,
                 ..Default::default()
             },
         }),

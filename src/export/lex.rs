@@ -24,6 +24,10 @@ pub struct Token {
     pub text: String,
 }
 
+/// A file's tokens (ending with `Eof`) and its comments (line, text after the comment
+/// character).
+pub type Lexed = (Vec<Token>, Vec<(u32, String)>);
+
 /// The per-language rules.
 pub struct Rules {
     pub comment: char,
@@ -40,11 +44,7 @@ const SYMBOLS: [&str; 27] = [
 
 /// The tokens of `text` (ending with `Eof`) and the comments (line, text after the comment
 /// character).
-pub fn tokenize(
-    text: &str,
-    origin: &str,
-    rules: &Rules,
-) -> Result<(Vec<Token>, Vec<(u32, String)>), ParseError> {
+pub fn tokenize(text: &str, origin: &str, rules: &Rules) -> Result<Lexed, ParseError> {
     let mut out = Vec::new();
     let mut comments = Vec::new();
     for (i, raw) in text.lines().enumerate() {

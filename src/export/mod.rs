@@ -172,6 +172,21 @@ pub fn export(run: &CellRun, language: Language, only: &[String]) -> Result<Expo
     for w in &io.warnings {
         out.warnings.push(w.clone());
     }
+    for r in &robots {
+        let cycle = if r.cycle > 0.0 { r.cycle } else { run.cycle };
+        if (cycle - crate::controller::DEFAULT_CYCLE_TIME).abs() > 1e-12 {
+            out.warnings.push(Warning {
+                robot: r.name.clone(),
+                line: 0,
+                command: "set_cycle".into(),
+                message: format!(
+                    "the interpolation cycle is {cycle} s, not the default {} s: {} has no setting for it, and a read-back runs at the default",
+                    crate::controller::DEFAULT_CYCLE_TIME,
+                    language.name()
+                ),
+            });
+        }
+    }
     if !run.devices.is_empty() {
         out.warnings.push(Warning {
             robot: "cell".into(),

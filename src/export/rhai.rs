@@ -388,10 +388,10 @@ fn value_of(v: Real, digital: bool) -> String {
     }
 }
 
-fn options(
-    m: &Motion,
-    io: &mut dyn FnMut(&IoRef, bool) -> Result<(String, bool), ParseError>,
-) -> Result<String, ParseError> {
+/// Names the signal an I/O reference means (and whether it is digital); `true`: written.
+type SignalResolver<'a> = dyn FnMut(&IoRef, bool) -> Result<(String, bool), ParseError> + 'a;
+
+fn options(m: &Motion, io: &mut SignalResolver) -> Result<String, ParseError> {
     let mut o = vec![
         format!("speed: {}", f(m.speed)),
         format!("accel: {}", f(m.accel)),

@@ -667,12 +667,7 @@ impl Reader<'_> {
         Ok(())
     }
 
-    fn run_thread(
-        &mut self,
-        out: &mut Vec<Stmt>,
-        line: u32,
-        column: u32,
-    ) -> Result<(), ParseError> {
+    fn run_thread(&mut self, out: &mut [Stmt], line: u32, column: u32) -> Result<(), ParseError> {
         let name = self.c.ident("a thread's name")?;
         self.c.expect_sym("(")?;
         self.c.expect_sym(")")?;
