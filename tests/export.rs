@@ -7,7 +7,7 @@
 
 use crate::util::{repo_path, robosim, stderr, stdout};
 use robosim::cell::CellRun;
-use robosim::export::{export, import, Export, Language};
+use robosim::export::{export, import, import_with, Export, Language};
 use robosim::kinematics::{forward_kinematics, FkData};
 use robosim::math::{Mat3, Real, Vec3};
 use robosim::script::{run_file, run_source, PrintSink, RunReport, ScriptOptions};
@@ -450,12 +450,16 @@ fn cli_export_then_import_reports_the_same_time() {
 }
 
 #[test]
-fn cli_refuses_krl_and_rapid_as_not_implemented() {
-    for lang in ["krl", "rapid"] {
-        let o = robosim(&["export", "scripts/ex_lin_line.rhai", "--to", lang]);
-        assert_eq!(o.status.code(), Some(2), "{lang}");
-        assert!(stderr(&o).contains("not implemented yet"), "{}", stderr(&o));
-    }
+fn cli_refuses_rapid_as_not_implemented() {
+    let o = robosim(&["export", "scripts/ex_lin_line.rhai", "--to", "rapid"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not implemented yet"), "{}", stderr(&o));
+    let d = tmp();
+    let f = d.path().join("prog.mod");
+    std::fs::write(&f, "MODULE prog\nENDMODULE\n").unwrap();
+    let o = robosim(&["import", f.to_str().unwrap(), "--robot", "ur5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not implemented yet"), "{}", stderr(&o));
 }
 
 #[test]
@@ -513,4 +517,181 @@ fn a_changed_interpolation_cycle_is_a_warning() {
         "{:?}",
         out.warnings
     );
+}
+
+// ------------------------------------------------------------------ KRL
+
+fn krl(report: &RunReport) -> Export {
+    let run = report.cell.clone().expect("the run's record");
+    export(&run, Language::Krl, &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A KRL export (.src and .dat) read back and run.
+fn krl_read_back(out: &Export) -> RunReport {
+    let src = &out.files[0];
+    let dat = &out.files[1];
+    assert!(src.name.ends_with(".src") && dat.name.ends_with(".dat"));
+    let imported = import_with(
+        &src.text,
+        &src.name,
+        Some((&dat.text, &dat.name)),
+        &repo_path("robots"),
+        None,
+    )
+    .unwrap_or_else(|e| panic!("{e}\n{}\n{}", src.text, dat.text));
+    let o = ScriptOptions {
+        timeout: Some(std::time::Duration::from_secs(60)),
+        ..opts()
+    };
+    run_source(&imported.rhai.source, "generated.rhai", &o, quiet())
+        .unwrap_or_else(|e| panic!("{e}\n{}", imported.rhai.source))
+}
+
+#[test]
+fn krl_examples_read_back_cycle_for_cycle() {
+    for name in [
+        "pick_place.rhai",
+        "palletizing.rhai",
+        "seam.rhai",
+        "ex_lin_line.rhai",
+        "ex_ptp_trapezoid.rhai",
+        "cell_glue_seam.rhai",
+        "ex_controller_errors.rhai",
+    ] {
+        let path = repo_path(&format!("scripts/{name}"));
+        let original = run_file(&path, &opts(), quiet()).unwrap_or_else(|e| panic!("{e}"));
+        let out = krl(&original);
+        assert_eq!(out.files.len(), 2, "{name}: a .src and a .dat");
+        let back = krl_read_back(&out);
+        assert_same_motion(&original, &back, &format!("{name} as KRL"));
+    }
+}
+
+/// The number after `KEY ` in an aggregate `{A1 v, ...}`.
+fn component(aggregate: &str, key: &str) -> Real {
+    aggregate
+        .trim_matches(|c| c == '{' || c == '}')
+        .split(',')
+        .map(str::trim)
+        .find_map(|c| c.strip_prefix(&format!("{key} ")))
+        .unwrap_or_else(|| panic!("no {key} in {aggregate}"))
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn krl_ptp_is_e6axis_in_degrees_with_axis_speed_in_percent() {
+    let q = [0.1, -1.2, 1.3, -1.5, -1.6, 0.2];
+    let report = run_text(&format!(
+        "use_robot(\"ur5\");\nmove_joints({:?}, #{{ speed: 0.5, accel: 0.25, zone: 0.01 }});\nmove_joints([0.2, -1.2, 1.3, -1.5, -1.6, 0.2]);\n",
+        q
+    ));
+    let out = krl(&report);
+    let (src, dat) = (&out.files[0].text, &out.files[1].text);
+    assert!(src.contains("$VEL_AXIS[1] = 50\n"), "{src}");
+    assert!(src.contains("$ACC_AXIS[6] = 25\n"), "{src}");
+    assert!(src.contains("$APO.CDIS = 10\n"), "{src}");
+    assert!(
+        src.contains("PTP XP1 C_DIS\n") && src.contains("PTP XP2\n"),
+        "{src}"
+    );
+    let decl = dat
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("DECL E6AXIS XP1 = "))
+        .unwrap_or_else(|| panic!("{dat}"));
+    for (i, qi) in q.iter().enumerate() {
+        let a = component(decl, &format!("A{}", i + 1));
+        assert!((a - qi * 180.0 / PI).abs() < 1e-12, "A{}: {a}", i + 1);
+    }
+}
+
+#[test]
+fn krl_lin_is_e6pos_in_mm_with_zyx_angles() {
+    // The written X, Y, Z (mm) and A, B, C (deg, Rz(A)·Ry(B)·Rx(C), multiplied out here) are
+    // where FK puts the TCP at the move's last cycle.
+    let report = run_text(
+        "use_robot(\"ur5\");\nmove_joints([0.3, -1.3, 1.4, -1.6, -1.5, 0.4]);\nmove_lin_rel(pose(0.0, 0.0, 0.1), \"tool\", #{ speed: 0.2, accel: 1.0 });\n",
+    );
+    let out = krl(&report);
+    let (src, dat) = (&out.files[0].text, &out.files[1].text);
+    assert!(
+        src.contains("$VEL.CP = 0.2\n") && src.contains("$ACC.CP = 1\n"),
+        "{src}"
+    );
+    let decl = dat
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("DECL E6POS XP2 = "))
+        .unwrap_or_else(|| panic!("{dat}"));
+    let run = report.cell.as_ref().unwrap();
+    let (tr, n) = trace(run);
+    let model = &run.robots[0].model;
+    let mut fk = FkData::new(model);
+    forward_kinematics(model, &mut fk, &tr[tr.len() - n..]).unwrap();
+    let tcp = fk.world_from_tcp;
+    let t = tcp.translation.vector * 1000.0;
+    let xyz = Vec3::new(
+        component(decl, "X"),
+        component(decl, "Y"),
+        component(decl, "Z"),
+    );
+    assert!((xyz - t).norm() < 1e-6, "{xyz} vs {t}");
+    let (a, b, c) = (
+        component(decl, "A").to_radians(),
+        component(decl, "B").to_radians(),
+        component(decl, "C").to_radians(),
+    );
+    let rz = Mat3::new(a.cos(), -a.sin(), 0.0, a.sin(), a.cos(), 0.0, 0.0, 0.0, 1.0);
+    let ry = Mat3::new(b.cos(), 0.0, b.sin(), 0.0, 1.0, 0.0, -b.sin(), 0.0, b.cos());
+    let rx = Mat3::new(1.0, 0.0, 0.0, 0.0, c.cos(), -c.sin(), 0.0, c.sin(), c.cos());
+    let diff = (rz * ry * rx - tcp.rotation.matrix()).abs().max();
+    assert!(diff < 1e-9, "rotation differs by {diff}");
+}
+
+#[test]
+fn krl_io_waits_pulses_and_override_read_back() {
+    let report = run_text(
+        "use_robot(\"ur5\");\ndeclare_signal(\"clamp\", \"do\", #{ port: 3 });\nspeed(50);\nmove_joints([0.3, -1.3, 1.4, -1.6, -1.5, 0.4]);\nset_out(\"clamp\", true);\nwait_in(\"clamp\", true);\nwait(0.25);\npulse(\"clamp\", 0.1);\nmove_lin_rel(pose(0.0, 0.0, 0.05), \"tool\");\n",
+    );
+    let out = krl(&report);
+    let src = &out.files[0].text;
+    for expected in [
+        "$OV_PRO = 50\n",
+        "$OUT[3] = TRUE\n",
+        "WAIT FOR $OUT[3]",
+        "WAIT SEC 0.25\n",
+        "PULSE($OUT[3], TRUE, 0.1)\n",
+    ] {
+        assert!(src.contains(expected), "{expected:?} in\n{src}");
+    }
+    let back = krl_read_back(&out);
+    assert_same_motion(&report, &back, "KRL I/O");
+}
+
+#[test]
+fn krl_parse_error_names_file_line_column_and_token() {
+    let src = "DEF prog( )\n  PTP {A1 0, A2 -90, A3 90, A4 -90, A5 -90, A6 0}\n  LIN XP9\nEND\n";
+    let e = import_with(src, "hand.src", None, &repo_path("robots"), Some("ur5")).unwrap_err();
+    let s = e.to_string();
+    assert!(s.starts_with("hand.src:3:7: unexpected `XP9`"), "{s}");
+}
+
+#[test]
+fn cli_krl_export_writes_src_and_dat_and_imports_back() {
+    let d = tmp();
+    let dir = d.path().to_str().unwrap();
+    let o = robosim(&[
+        "export",
+        "scripts/ex_lin_line.rhai",
+        "--to",
+        "krl",
+        "-o",
+        dir,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("read back:"), "{}", stdout(&o));
+    let src = d.path().join("ur5.src");
+    assert!(d.path().join("ur5.dat").exists());
+    let i = robosim(&["import", src.to_str().unwrap()]);
+    assert!(i.status.success(), "{}", stderr(&i));
+    assert!(stdout(&i).contains("ran on ur5 in"), "{}", stdout(&i));
 }

@@ -3,10 +3,10 @@
 //! Export runs the program in the simulator with every check on and writes what was
 //! executed (the library's [`robosim::export`]); a program that fails writes nothing. Import
 //! reads a controller program back, turns it into a robosim program and runs that.
-//! Only URScript is written and read so far: `--to krl` and `--to rapid` are refused.
+//! URScript and KRL are written and read; `--to rapid` is refused as not implemented.
 
 use super::run::render_error;
-use robosim::export::{import, ImportError, Language};
+use robosim::export::{import_with, ImportError, Language};
 use robosim::script::{run_file, run_source, PrintSink, ScriptOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,12 +33,13 @@ fn stdout_sink() -> PrintSink {
 fn language(to: &str) -> Result<Language, String> {
     match Language::parse(to) {
         Some(Language::UrScript) => Ok(Language::UrScript),
+        Some(Language::Krl) => Ok(Language::Krl),
         Some(l) => Err(format!(
-            "--to {to}: the {} export is not implemented yet; robosim writes URScript only (--to urscript)",
+            "--to {to}: the {} export is not implemented yet; robosim writes URScript (--to urscript) and KRL (--to krl)",
             l.name()
         )),
         None => Err(format!(
-            "--to {to}: unknown language; robosim writes URScript (--to urscript); KRL and RAPID are not implemented yet"
+            "--to {to}: unknown language; robosim writes URScript (--to urscript) and KRL (--to krl); RAPID is not implemented yet"
         )),
     }
 }
@@ -134,7 +135,12 @@ fn verify(
     else {
         return;
     };
-    let back = import(text, &origin, &options.robots_dir, None)
+    let dat = out
+        .files
+        .iter()
+        .find(|f| f.name.ends_with(".dat"))
+        .map(|f| (f.text.as_str(), f.name.as_str()));
+    let back = import_with(text, &origin, dat, &options.robots_dir, None)
         .map_err(|e| e.to_string())
         .and_then(|i| {
             run_source(&i.rhai.source, &origin, options, Rc::new(|_: &str| {}))
@@ -196,7 +202,20 @@ pub fn import_cmd(a: ImportArgs) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
-    let imported = match import(&text, &origin, &a.options.robots_dir, a.robot) {
+    // A KRL .src has its points in the .dat beside it.
+    let dat_path = a.file.with_extension("dat");
+    let is_src = a
+        .file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("src"));
+    let dat_text = if is_src {
+        std::fs::read_to_string(&dat_path).ok()
+    } else {
+        None
+    };
+    let dat_origin = dat_path.display().to_string();
+    let dat = dat_text.as_deref().map(|t| (t, dat_origin.as_str()));
+    let imported = match import_with(&text, &origin, dat, &a.options.robots_dir, a.robot) {
         Ok(i) => i,
         Err(e) => {
             eprintln!("error: {e}");

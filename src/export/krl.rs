@@ -1,14 +1,788 @@
-//! KRL.
-use super::program::{ParseError, Program};
-use super::{Context, ExportError, File, Warning};
-pub fn write(_ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
-    todo!()
+//! KUKA KRL: a `.src` (the motion program) and a `.dat` (its points) in millimetres and
+//! degrees.
+//!
+//! | robosim                         | KRL                                                    |
+//! |---------------------------------|--------------------------------------------------------|
+//! | PTP (`move_ptp`, `move_joints`) | `PTP XPn` with `DECL E6AXIS XPn = {A1 .., A6 ..}` (deg) in the `.dat`; speed `$VEL_AXIS[i]`, acceleration `$ACC_AXIS[i]` (% of the maxima) |
+//! | `move_lin`                      | `LIN XPn` with `DECL E6POS XPn = {X, Y, Z, A, B, C}` (mm, deg; A/B/C = Z-Y'-X''); `$VEL.CP` m/s, `$ACC.CP` m/s² |
+//! | `move_circ`                     | `CIRC XPv, XPn`                                        |
+//! | zone                            | `C_DIS` with `$APO.CDIS` (mm): the radius the controller used |
+//! | tool                            | `$TOOL = {X, Y, Z, A, B, C}`                           |
+//! | `speed(percent)`                | `$OV_PRO = percent`                                    |
+//! | `set_out` / `pulse`             | `$OUT[n] = TRUE` / `PULSE($OUT[n], TRUE, s)`           |
+//! | `wait_in`                       | `WAIT FOR $IN[n]` (`NOT $IN[n]` for false)             |
+//! | `wait`                          | `WAIT SEC s`                                           |
+//!
+//! Cartesian targets are in the robot's base frame (a robosim user frame is folded into the
+//! targets; `$BASE` is not written). PTP targets are always joint values (E6AXIS): the exact
+//! configuration, with no Status and Turn to decode. Not written: path triggers, barriers
+//! and synchronised moves (a comment and a warning each), jerk-limited profiles, wait
+//! timeouts, analog waits.
+
+use super::lex::{self, Cursor, Rules, Tok};
+use super::program::{IoRef, Motion, ParseError, Program, PtpTarget, Stmt};
+use super::{command_of, Context, ExportError, File, Instr, Language, Warning};
+use crate::cell::{SignalKind, Step};
+use crate::math::{pose_from_parts, rotation_from_ypr, ypr_from_rotation, Pose, Real, Vec3};
+use crate::motion::ProfileKind;
+use std::collections::BTreeMap;
+
+pub(super) const RULES: Rules = Rules {
+    comment: ';',
+    ident_extra: "$#",
+    line_comment_start: Some('&'),
+};
+
+fn n(x: Real) -> String {
+    super::exact(x)
 }
-pub fn read(_src: &str, _dat: Option<&str>, origin: &str) -> Result<Program, ParseError> {
-    Err(ParseError {
-        origin: origin.into(),
-        line: 1,
-        column: 1,
-        message: "todo".into(),
+
+/// `{X .., Y .., Z .., A .., B .., C ..}`: mm and degrees, A/B/C = Z-Y'-X''.
+pub fn frame_text(p: &Pose) -> String {
+    let t = p.translation.vector * 1000.0;
+    let [a, b, c] = ypr_from_rotation(&p.rotation);
+    format!(
+        "{{X {}, Y {}, Z {}, A {}, B {}, C {}}}",
+        n(t.x),
+        n(t.y),
+        n(t.z),
+        n(a.to_degrees()),
+        n(b.to_degrees()),
+        n(c.to_degrees())
+    )
+}
+
+fn axis_text(q: &[Real]) -> String {
+    let parts: Vec<String> = q
+        .iter()
+        .enumerate()
+        .map(|(i, v)| format!("A{} {}", i + 1, n(v.to_degrees())))
+        .collect();
+    format!("{{{}}}", parts.join(", "))
+}
+
+/// Writes one robot's `.src` and `.dat`.
+pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
+    let r = ctx.robot;
+    let mut w = Vec::new();
+    let name = super::ident(&r.name);
+    if r.model.joints.len() > 6 {
+        ctx.warn(&mut w, 0, "use_robot", format!("{} has {} joints: E6AXIS holds A1 … A6 (and E1 … E6 for external axes); the joints beyond A6 are written as E1 …", r.model.name, r.model.joints.len()));
+    }
+    let mut src = vec![
+        "&ACCESS RVP".to_string(),
+        "&REL 1".to_string(),
+        format!("; robosim-setup {}", ctx.setup_line()),
+        format!(
+            "; robosim export of robot {:?} ({}): mm, degrees, seconds; A/B/C are Z-Y'-X'' angles; poses in the robot's base frame",
+            r.model.name, r.model.name
+        ),
+        format!("DEF {name}( )"),
+    ];
+    let mut dat = vec![
+        "&ACCESS RVP".to_string(),
+        "&REL 1".to_string(),
+        format!("DEFDAT {name}"),
+    ];
+    let common = ctx.common_joint_limits().is_some();
+    let root_inv = ctx.root().inverse();
+    let mut tool: Option<Pose> = None;
+    let mut ov: Real = 100.0;
+    let (mut vel_axis, mut acc_axis): (Option<Real>, Option<Real>) = (None, None);
+    let (mut vel_cp, mut acc_cp): (Option<Real>, Option<Real>) = (None, None);
+    let mut cdis: Option<Real> = None;
+    let mut points = 0;
+    let mut point = |dat: &mut Vec<String>, kind: &str, value: String| {
+        points += 1;
+        let p = format!("XP{points}");
+        dat.push(format!("  DECL {kind} {p} = {value}"));
+        p
+    };
+    let mut warned_limits = false;
+    for s in &r.program {
+        let line = s.line();
+        let cmd = command_of(s);
+        match s {
+            Step::Move {
+                command,
+                spec,
+                zone_used,
+                ..
+            } => {
+                if tool != Some(spec.tool) {
+                    src.push(format!("  $TOOL = {}", frame_text(&spec.tool)));
+                    tool = Some(spec.tool);
+                }
+                if spec.override_percent != ov {
+                    src.push(format!("  $OV_PRO = {}", n(spec.override_percent)));
+                    ov = spec.override_percent;
+                }
+                if let ProfileKind::SCurve { jerk } = spec.profile {
+                    ctx.warn(&mut w, line, cmd, format!("KRL's profile is not robosim's S-curve (jerk {jerk}): written as a plain move"));
+                }
+                if spec.duration.is_some() {
+                    ctx.warn(&mut w, line, cmd, "a synchronised move: written at its own speed (its duration in the cell came from the slowest partner)".into());
+                }
+                for t in &spec.triggers {
+                    let what = ctx
+                        .run
+                        .triggers
+                        .get(t.id as usize)
+                        .map(|a| format!("{} = {}", a.signal, a.value))
+                        .unwrap_or_default();
+                    ctx.warn(
+                        &mut w,
+                        line,
+                        cmd,
+                        format!(
+                            "path triggers are not written to KRL yet: {what} at {:?} is a comment",
+                            t.at
+                        ),
+                    );
+                    src.push(format!(
+                        "  ; path trigger not written: {what} at {:?}",
+                        t.at
+                    ));
+                }
+                let blend = match zone_used {
+                    Some(z) if *z > 0.0 => {
+                        if cdis != Some(*z) {
+                            src.push(format!("  $APO.CDIS = {}", n(z * 1000.0)));
+                            cdis = Some(*z);
+                        }
+                        " C_DIS"
+                    }
+                    _ => "",
+                };
+                if let (Some(z), Some(u)) = (spec.zone, zone_used) {
+                    if z > *u {
+                        ctx.warn(&mut w, line, cmd, format!("the zone of {} m is more than half the move: written as the radius the controller used, $APO.CDIS = {} mm", n(z), n(u * 1000.0)));
+                    }
+                }
+                match *command {
+                    "move_ptp" => {
+                        if !common && !warned_limits {
+                            warned_limits = true;
+                            ctx.warn(&mut w, line, cmd, format!("the joints of {} have different maxima; $VEL_AXIS and $ACC_AXIS are written for every axis as the same percentage", r.model.name));
+                        }
+                        let v = spec.speed * 100.0;
+                        let a = spec.acceleration * 100.0;
+                        if vel_axis != Some(v) {
+                            for i in 1..=r.model.joints.len().min(6) {
+                                src.push(format!("  $VEL_AXIS[{i}] = {}", n(v)));
+                            }
+                            vel_axis = Some(v);
+                        }
+                        if acc_axis != Some(a) {
+                            for i in 1..=r.model.joints.len().min(6) {
+                                src.push(format!("  $ACC_AXIS[{i}] = {}", n(a)));
+                            }
+                            acc_axis = Some(a);
+                        }
+                        let p = point(&mut dat, "E6AXIS", axis_text(&spec.goal));
+                        src.push(format!("  PTP {p}{blend}"));
+                    }
+                    "move_lin" | "move_circ" => {
+                        if vel_cp != Some(spec.speed) {
+                            src.push(format!("  $VEL.CP = {}", n(spec.speed)));
+                            vel_cp = Some(spec.speed);
+                        }
+                        if acc_cp != Some(spec.acceleration) {
+                            src.push(format!("  $ACC.CP = {}", n(spec.acceleration)));
+                            acc_cp = Some(spec.acceleration);
+                        }
+                        let target = root_inv * spec.base * spec.target;
+                        if *command == "move_lin" {
+                            let p = point(&mut dat, "E6POS", frame_text(&target));
+                            src.push(format!("  LIN {p}{blend}"));
+                        } else {
+                            let via = root_inv * spec.base * spec.via.unwrap_or(spec.target);
+                            let pv = point(&mut dat, "E6POS", frame_text(&via));
+                            let p = point(&mut dat, "E6POS", frame_text(&target));
+                            src.push(format!("  CIRC {pv}, {p}{blend}"));
+                        }
+                    }
+                    other => {
+                        return Err(ExportError::Robot {
+                            robot: r.name.clone(),
+                            message: format!("line {line}: unknown motion {other}"),
+                        })
+                    }
+                }
+            }
+            Step::Failed { message, .. } => {
+                ctx.warn(&mut w, line, cmd, format!("the move failed in the simulator and the program went on ({message}): not written; if the robot moved part of the way before the failure, that part is not in the exported program"));
+                src.push(format!(
+                    "  ; line {line}: {cmd} failed in the simulator and was caught: not written"
+                ));
+            }
+            Step::Wait { seconds, .. } => src.push(format!("  WAIT SEC {}", n(*seconds))),
+            Step::WaitSignal {
+                signal,
+                value,
+                timeout,
+                ..
+            } => {
+                let Some((kind, port)) = ctx.io.port(signal) else {
+                    ctx.warn(
+                        &mut w,
+                        line,
+                        cmd,
+                        format!("unknown signal {signal}: left out"),
+                    );
+                    continue;
+                };
+                if !kind.is_digital() {
+                    ctx.warn(
+                        &mut w,
+                        line,
+                        cmd,
+                        format!("a wait for analog {signal}: not written"),
+                    );
+                    continue;
+                }
+                if let Some(t) = timeout {
+                    ctx.warn(&mut w, line, cmd, format!("the wait for {signal} is written without its {t} s timeout (WAIT FOR has none; a timeout needs an interrupt)"));
+                }
+                let var = if ctx.io.own_output(signal, &r.name) {
+                    "$OUT"
+                } else {
+                    "$IN"
+                };
+                let not = if *value != 0.0 { "" } else { "NOT " };
+                src.push(format!("  WAIT FOR {not}{var}[{port}]  ; {signal}"));
+            }
+            Step::WaitCondition { .. } => {
+                ctx.warn(
+                    &mut w,
+                    line,
+                    cmd,
+                    "a wait for a script condition: not expressible; written as a comment".into(),
+                );
+                src.push(format!("  ; wait_until (line {line}): a script condition"));
+            }
+            Step::SetSignal { signal, value, .. } => match ctx.io.port(signal) {
+                Some((SignalKind::DigitalOut, p)) => src.push(format!(
+                    "  $OUT[{p}] = {}",
+                    if *value != 0.0 { "TRUE" } else { "FALSE" }
+                )),
+                Some((SignalKind::AnalogOut, p)) => {
+                    ctx.warn(&mut w, line, cmd, format!("analog output {signal}: KRL's $ANOUT takes −1 … 1 (a fraction of the range); {value} is written as it is"));
+                    src.push(format!("  $ANOUT[{p}] = {}", n(*value)));
+                }
+                _ => ctx.warn(
+                    &mut w,
+                    line,
+                    cmd,
+                    format!("{signal} is not an output: left out"),
+                ),
+            },
+            Step::Pulse {
+                signal, seconds, ..
+            } => {
+                let Some((_, p)) = ctx.io.port(signal) else {
+                    continue;
+                };
+                src.push(format!("  PULSE($OUT[{p}], TRUE, {})", n(*seconds)));
+            }
+            Step::Sync { name, tasks, .. } => {
+                ctx.warn(&mut w, line, cmd, format!("KRL has no barrier between robot controllers: {name:?} with {} is written as a comment", tasks.join(", ")));
+                src.push(format!(
+                    "  ; barrier {name:?} with {} (not expressible in KRL)",
+                    tasks.join(", ")
+                ));
+            }
+            Step::SyncMoves { name, .. } => {
+                ctx.warn(&mut w, line, cmd, format!("synchronised motion of several robots (group {name:?}) is not written to KRL: a comment"));
+                src.push(format!("  ; {cmd} {name:?} (not written)"));
+            }
+            Step::Zone { name, .. } => {
+                ctx.warn(
+                    &mut w,
+                    line,
+                    cmd,
+                    format!("shared zones are not written to KRL: {name:?} is a comment"),
+                );
+                src.push(format!("  ; {cmd} {name:?} (not written)"));
+            }
+        }
+    }
+    src.push("END".into());
+    dat.push("ENDDAT".into());
+    let join = |v: Vec<String>| {
+        let mut t = v.join("\n");
+        t.push('\n');
+        t
+    };
+    Ok((
+        vec![
+            File {
+                name: format!("{}.src", r.name),
+                text: join(src),
+            },
+            File {
+                name: format!("{}.dat", r.name),
+                text: join(dat),
+            },
+        ],
+        w,
+    ))
+}
+
+// ------------------------------------------------------------------ reading
+
+/// A point of the `.dat` or written in place.
+#[derive(Debug, Clone, PartialEq)]
+enum Point {
+    Axis(Vec<Real>),
+    Frame(Pose),
+}
+
+/// The motion state the system variables hold while the program runs.
+struct State {
+    vel_axis: Real,
+    acc_axis: Real,
+    vel_cp: Real,
+    acc_cp: Real,
+    cdis: Real,
+}
+
+struct Reader<'a> {
+    c: Cursor<'a>,
+    points: BTreeMap<String, Point>,
+    ignored: Vec<(u32, String)>,
+    state: State,
+    joints: usize,
+}
+
+/// Reads a KRL program: the `.src` text and, if there is one, its `.dat` (`dat_origin`
+/// names it in messages). `joints`: the robot's joint count.
+pub fn read(
+    src: &str,
+    origin: &str,
+    dat: Option<(&str, &str)>,
+    joints: usize,
+) -> Result<Program, ParseError> {
+    let (toks, comments) = lex::tokenize(src, origin, &RULES)?;
+    let setup = lex::setup_of(&comments, origin)?;
+    let mut points = BTreeMap::new();
+    if let Some((text, dat_origin)) = dat {
+        let (dtoks, _) = lex::tokenize(text, dat_origin, &RULES)?;
+        let mut r = Reader {
+            c: Cursor::new(&dtoks, dat_origin, true),
+            points: BTreeMap::new(),
+            ignored: Vec::new(),
+            state: State::default_krl(),
+            joints,
+        };
+        r.dat()?;
+        points = r.points;
+    }
+    let mut r = Reader {
+        c: Cursor::new(&toks, origin, true),
+        points,
+        ignored: Vec::new(),
+        state: State::default_krl(),
+        joints,
+    };
+    let body = r.src()?;
+    Ok(Program {
+        origin: origin.to_string(),
+        language: Language::Krl,
+        setup,
+        body,
+        ignored: r.ignored,
     })
+}
+
+impl State {
+    /// KSS defaults as robosim reads them when a program sets none: 100 % axis speed and
+    /// acceleration, 2 m/s CP speed and 2.3 m/s² acceleration (BAS(#INITMOV)'s values are
+    /// set by the program in practice), no approximation distance.
+    fn default_krl() -> State {
+        State {
+            vel_axis: 100.0,
+            acc_axis: 100.0,
+            vel_cp: 2.0,
+            acc_cp: 2.3,
+            cdis: 0.0,
+        }
+    }
+}
+
+impl Reader<'_> {
+    fn dat(&mut self) -> Result<(), ParseError> {
+        self.c.skip_newlines();
+        self.c.expect_word("DEFDAT")?;
+        self.c.ident("the data list's name")?;
+        self.c.eat_word("PUBLIC");
+        self.c.expect_line_end()?;
+        loop {
+            self.c.skip_newlines();
+            if self.c.eat_word("ENDDAT") {
+                return Ok(());
+            }
+            if matches!(self.c.peek().tok, Tok::Eof) {
+                return Err(self.c.unexpected("`ENDDAT`"));
+            }
+            if self.c.eat_word("DECL") {
+                let kind = self.c.ident("a type (E6AXIS, E6POS, FRAME, ...)")?;
+                let name = self.c.ident("the point's name")?;
+                self.c.expect_sym("=")?;
+                let p = self.aggregate()?;
+                let ok = match (&p, kind.to_ascii_uppercase().as_str()) {
+                    (Point::Axis(_), "E6AXIS" | "AXIS") => true,
+                    (Point::Frame(_), "E6POS" | "POS" | "FRAME") => true,
+                    _ => false,
+                };
+                if !ok {
+                    return Err(self.c.error_at(
+                        &self.c.toks[self.c.i.saturating_sub(1)],
+                        format!("{name}: a {kind} whose components do not fit it"),
+                    ));
+                }
+                self.points.insert(name.to_ascii_uppercase(), p);
+                self.c.expect_line_end()?;
+            } else {
+                let t = self.c.peek().clone();
+                self.ignored
+                    .push((t.line, format!("{} (in the .dat): not read", t.text)));
+                self.c.skip_line();
+            }
+        }
+    }
+
+    /// `{A1 v, ...}` or `{X v, Y v, ..., S s, T t}` (missing components are 0).
+    fn aggregate(&mut self) -> Result<Point, ParseError> {
+        let open = self.c.peek().clone();
+        self.c.expect_sym("{")?;
+        let mut comps: Vec<(String, Real)> = Vec::new();
+        if !self.c.eat_sym("}") {
+            loop {
+                let k = self
+                    .c
+                    .ident("a component (A1, X, ...)")?
+                    .to_ascii_uppercase();
+                let v = self.c.number("a number")?;
+                comps.push((k, v));
+                if self.c.eat_sym("}") {
+                    break;
+                }
+                self.c.expect_sym(",")?;
+            }
+        }
+        let get = |k: &str| comps.iter().find(|(n, _)| n == k).map(|(_, v)| *v);
+        if comps
+            .iter()
+            .any(|(k, _)| k.starts_with('A') && k.len() == 2 && k != "A")
+            && get("X").is_none()
+        {
+            let mut q = Vec::new();
+            for i in 1..=self.joints {
+                let key = if i <= 6 {
+                    format!("A{i}")
+                } else {
+                    format!("E{}", i - 6)
+                };
+                q.push(get(&key).unwrap_or(0.0).to_radians());
+            }
+            for (k, _) in &comps {
+                let known = (1..=6).any(|i| *k == format!("A{i}"))
+                    || (1..=6).any(|i| *k == format!("E{i}"));
+                if !known {
+                    return Err(self.c.error_at(
+                        &open,
+                        format!("unexpected component `{k}` in an axis value (A1 … A6, E1 … E6)"),
+                    ));
+                }
+            }
+            return Ok(Point::Axis(q));
+        }
+        for (k, _) in &comps {
+            if !["X", "Y", "Z", "A", "B", "C", "S", "T"].contains(&k.as_str())
+                && !(k.starts_with('E') && k.len() == 2)
+            {
+                return Err(self.c.error_at(
+                    &open,
+                    format!("unexpected component `{k}` in a frame (X, Y, Z, A, B, C, S, T)"),
+                ));
+            }
+        }
+        let mm = |k: &str| get(k).unwrap_or(0.0) / 1000.0;
+        let deg = |k: &str| get(k).unwrap_or(0.0).to_radians();
+        let rot = rotation_from_ypr(deg("A"), deg("B"), deg("C"));
+        Ok(Point::Frame(pose_from_parts(
+            rot,
+            Vec3::new(mm("X"), mm("Y"), mm("Z")),
+        )))
+    }
+
+    fn src(&mut self) -> Result<Vec<Stmt>, ParseError> {
+        self.c.skip_newlines();
+        self.c.expect_word("DEF")?;
+        self.c.ident("the program's name")?;
+        self.c.expect_sym("(")?;
+        self.c.expect_sym(")")?;
+        self.c.expect_line_end()?;
+        let mut out = Vec::new();
+        loop {
+            self.c.skip_newlines();
+            if self.c.eat_word("END") {
+                self.c.skip_newlines();
+                if !matches!(self.c.peek().tok, Tok::Eof) {
+                    return Err(self.c.unexpected("the end of the file after `END`"));
+                }
+                return Ok(out);
+            }
+            if matches!(self.c.peek().tok, Tok::Eof) {
+                return Err(self.c.unexpected("`END`"));
+            }
+            self.statement(&mut out)?;
+        }
+    }
+
+    fn motion(&mut self) -> Result<Option<Real>, ParseError> {
+        // The approximation flag: C_DIS approximates by $APO.CDIS; C_PTP is read the same.
+        let zone = if self.c.eat_word("C_DIS") || self.c.eat_word("C_PTP") {
+            (self.state.cdis > 0.0).then_some(self.state.cdis)
+        } else {
+            None
+        };
+        self.c.expect_line_end()?;
+        Ok(zone)
+    }
+
+    fn target(&mut self) -> Result<Point, ParseError> {
+        if self.c.is_sym("{") {
+            return self.aggregate();
+        }
+        let t = self.c.peek().clone();
+        let name = self.c.ident("a point name or {...}")?;
+        self.points
+            .get(&name.to_ascii_uppercase())
+            .cloned()
+            .ok_or_else(|| {
+                self.c.error_at(
+                    &t,
+                    format!("unexpected `{name}`: no point of that name in the .dat"),
+                )
+            })
+    }
+
+    fn frame(&mut self, what: &str) -> Result<Pose, ParseError> {
+        let t = self.c.peek().clone();
+        match self.target()? {
+            Point::Frame(p) => Ok(p),
+            Point::Axis(_) => Err(self.c.error_at(
+                &t,
+                format!("{what}: a frame {{X, Y, Z, A, B, C}} is needed, not axis values"),
+            )),
+        }
+    }
+
+    /// `[n]` after `$IN`, `$OUT`, `$VEL_AXIS`, ...
+    fn index(&mut self) -> Result<u32, ParseError> {
+        self.c.expect_sym("[")?;
+        let t = self.c.peek().clone();
+        let v = self.c.number("an index")?;
+        if v < 0.0 || v.fract() != 0.0 {
+            return Err(self.c.error_at(&t, format!("`{}` is not an index", t.text)));
+        }
+        self.c.expect_sym("]")?;
+        Ok(v as u32)
+    }
+
+    fn bool_lit(&mut self) -> Result<bool, ParseError> {
+        if self.c.eat_word("TRUE") {
+            Ok(true)
+        } else if self.c.eat_word("FALSE") {
+            Ok(false)
+        } else {
+            Err(self.c.unexpected("TRUE or FALSE"))
+        }
+    }
+
+    fn statement(&mut self, out: &mut Vec<Stmt>) -> Result<(), ParseError> {
+        let t = self.c.peek().clone();
+        let (line, column) = (t.line, t.column);
+        let push = |out: &mut Vec<Stmt>, instr| {
+            out.push(Stmt {
+                line,
+                column,
+                instr,
+            })
+        };
+        let Tok::Ident(word) = &t.tok else {
+            return Err(self.c.unexpected("a statement"));
+        };
+        let word = word.to_ascii_uppercase();
+        self.c.next();
+        let s = &self.state;
+        let (ptp, cp) = (
+            Motion {
+                speed: s.vel_axis / 100.0,
+                accel: s.acc_axis / 100.0,
+                zone: None,
+                triggers: vec![],
+            },
+            Motion {
+                speed: s.vel_cp,
+                accel: s.acc_cp,
+                zone: None,
+                triggers: vec![],
+            },
+        );
+        match word.as_str() {
+            "PTP" => {
+                let target = match self.target()? {
+                    Point::Axis(q) => PtpTarget::Joints(q),
+                    Point::Frame(p) => PtpTarget::Pose(p),
+                };
+                let zone = self.motion()?;
+                push(out, Instr::Ptp { target, motion: Motion { zone, ..ptp } });
+            }
+            "LIN" => {
+                let target = self.frame("LIN")?;
+                let zone = self.motion()?;
+                push(out, Instr::Lin { target, motion: Motion { zone, ..cp } });
+            }
+            "CIRC" => {
+                let via = self.frame("CIRC's auxiliary point")?;
+                self.c.expect_sym(",")?;
+                let target = self.frame("CIRC's end point")?;
+                let zone = self.motion()?;
+                push(out, Instr::Circ { via, target, motion: Motion { zone, ..cp } });
+            }
+            "WAIT" => {
+                if self.c.eat_word("SEC") {
+                    let s = self.c.number("seconds")?;
+                    self.c.expect_line_end()?;
+                    push(out, Instr::Wait(s));
+                } else {
+                    self.c.expect_word("FOR")?;
+                    let not = self.c.eat_word("NOT");
+                    let at = self.c.peek().clone();
+                    let var = self.c.ident("$IN[n] or $OUT[n]")?.to_ascii_uppercase();
+                    let output = match var.as_str() {
+                        "$IN" => false,
+                        "$OUT" => true,
+                        _ => return Err(self.c.error_at(&at, format!("unexpected `{}`: robosim reads WAIT FOR $IN[n] or $OUT[n]", at.text))),
+                    };
+                    let port = self.index()?;
+                    let mut value = true;
+                    if self.c.eat_sym("==") {
+                        value = self.bool_lit()?;
+                    } else if self.c.eat_sym("<>") {
+                        value = !self.bool_lit()?;
+                    }
+                    self.c.expect_line_end()?;
+                    push(
+                        out,
+                        Instr::WaitIn {
+                            io: IoRef::Port { output, digital: true, n: port },
+                            value: (value ^ not) as u8 as Real,
+                            timeout: None,
+                            flag: false,
+                        },
+                    );
+                }
+            }
+            "PULSE" => {
+                self.c.expect_sym("(")?;
+                let at = self.c.peek().clone();
+                let var = self.c.ident("$OUT[n]")?.to_ascii_uppercase();
+                if var != "$OUT" {
+                    return Err(self.c.error_at(&at, format!("unexpected `{}`: PULSE is read on $OUT[n]", at.text)));
+                }
+                let port = self.index()?;
+                self.c.expect_sym(",")?;
+                let high = self.bool_lit()?;
+                self.c.expect_sym(",")?;
+                let s = self.c.number("the pulse's length (s)")?;
+                self.c.expect_sym(")")?;
+                self.c.expect_line_end()?;
+                if !high {
+                    return Err(self.c.error_at(&at, "PULSE(..., FALSE, t) (a low pulse) is not read"));
+                }
+                push(out, Instr::Pulse { io: IoRef::Port { output: true, digital: true, n: port }, seconds: s });
+            }
+            "BAS" | "HALT" | "INI" | "MSG_TEXT" => {
+                self.ignored.push((line, format!("{} is not simulated", t.text)));
+                self.c.skip_line();
+            }
+            _ if word.starts_with('$') => self.assignment(out, &word, line, column)?,
+            _ => {
+                return Err(ParseError {
+                    origin: self.c.origin.to_string(),
+                    line,
+                    column,
+                    message: format!("unexpected `{}`: robosim reads PTP, LIN, CIRC, WAIT SEC, WAIT FOR, PULSE and $TOOL, $OV_PRO, $VEL_AXIS, $ACC_AXIS, $VEL.CP, $ACC.CP, $APO.CDIS, $OUT, $ANOUT assignments", t.text),
+                })
+            }
+        }
+        Ok(())
+    }
+
+    fn assignment(
+        &mut self,
+        out: &mut Vec<Stmt>,
+        var: &str,
+        line: u32,
+        column: u32,
+    ) -> Result<(), ParseError> {
+        let push = |out: &mut Vec<Stmt>, instr| {
+            out.push(Stmt {
+                line,
+                column,
+                instr,
+            })
+        };
+        let field = if self.c.eat_sym(".") {
+            Some(self.c.ident("a field (CP, CDIS)")?.to_ascii_uppercase())
+        } else {
+            None
+        };
+        let index = if self.c.is_sym("[") {
+            Some(self.index()?)
+        } else {
+            None
+        };
+        self.c.expect_sym("=")?;
+        match (var, field.as_deref(), index) {
+            ("$TOOL", None, None) => {
+                let p = self.frame("$TOOL")?;
+                push(out, Instr::Tool(p));
+            }
+            ("$BASE", None, None) => {
+                let p = self.frame("$BASE")?;
+                push(out, Instr::Base(p));
+            }
+            ("$OV_PRO", None, None) => {
+                let v = self.c.number("a percentage")?;
+                push(out, Instr::Override(v));
+            }
+            ("$VEL_AXIS", None, Some(_)) => self.state.vel_axis = self.c.number("a percentage")?,
+            ("$ACC_AXIS", None, Some(_)) => self.state.acc_axis = self.c.number("a percentage")?,
+            ("$VEL", Some("CP"), None) => self.state.vel_cp = self.c.number("m/s")?,
+            ("$ACC", Some("CP"), None) => self.state.acc_cp = self.c.number("m/s²")?,
+            ("$APO", Some("CDIS"), None) => self.state.cdis = self.c.number("mm")? / 1000.0,
+            ("$OUT", None, Some(n)) => {
+                let v = self.bool_lit()?;
+                push(out, Instr::Set { io: IoRef::Port { output: true, digital: true, n }, value: v as u8 as Real });
+            }
+            ("$ANOUT", None, Some(n)) => {
+                let v = self.c.number("a value")?;
+                push(out, Instr::Set { io: IoRef::Port { output: true, digital: false, n }, value: v });
+            }
+            _ => {
+                return Err(ParseError {
+                    origin: self.c.origin.to_string(),
+                    line,
+                    column,
+                    message: format!("unexpected assignment to `{var}`: robosim reads $TOOL, $BASE, $OV_PRO, $VEL_AXIS[i], $ACC_AXIS[i], $VEL.CP, $ACC.CP, $APO.CDIS, $OUT[n], $ANOUT[n]"),
+                })
+            }
+        }
+        self.c.expect_line_end()
+    }
 }

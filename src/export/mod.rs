@@ -10,8 +10,8 @@
 //! | `lex.rs`      | one tokenizer for the three languages (their comment and identifier rules)  |
 //! | `urscript.rs` | URScript writer and reader                                               |
 //! | `krl.rs`      | KRL writer (`.src` + `.dat`) and reader                                   |
-//! | `rapid.rs`    | RAPID writer (`.mod`) and reader                                          |
-//! | `config.rs`   | KUKA Status/Turn and ABB confdata: written from the joints, decoded by IK |
+//! | `rapid.rs`    | RAPID: not implemented yet (says so)                                      |
+//! | `config.rs`   | KUKA Status/Turn and ABB confdata from configuration labels, decoded by IK (no writer uses them yet: PTP targets are written as joints) |
 //! | `rhai.rs`     | a read-back program as a robosim program (Rhai text) with a line map     |
 //!
 //! **Reading back.** A file is parsed into a [`Program`] (a list of instructions with their
@@ -137,6 +137,8 @@ pub enum ExportError {
     NoSuchRobot { name: String, known: Vec<String> },
     #[error("robot {robot}: {message}")]
     Robot { robot: String, message: String },
+    #[error("the {language} export is not implemented yet")]
+    NotImplemented { language: &'static str },
 }
 
 /// Writes each robot's executed program of `run` in `language`. `only`: the robots to write
@@ -504,7 +506,7 @@ pub enum ImportError {
     Parse(#[from] ParseError),
     #[error("{origin}: {message}")]
     Setup { origin: String, message: String },
-    #[error("{origin}: reading {language} back is not implemented yet (robosim reads URScript .script files)")]
+    #[error("{origin}: reading {language} back is not implemented yet (robosim reads URScript .script and KRL .src files)")]
     NotImplemented {
         origin: String,
         language: &'static str,
@@ -531,19 +533,34 @@ pub fn import(
     robots_dir: &std::path::Path,
     robot: Option<&str>,
 ) -> Result<Imported, ImportError> {
+    import_with(text, origin, None, robots_dir, robot)
+}
+
+/// [`import`] with a KRL program's `.dat` (its text and name), if it has one.
+pub fn import_with(
+    text: &str,
+    origin: &str,
+    dat: Option<(&str, &str)>,
+    robots_dir: &std::path::Path,
+    robot: Option<&str>,
+) -> Result<Imported, ImportError> {
     let language = Language::of_file(std::path::Path::new(origin)).unwrap_or(Language::UrScript);
-    if language != Language::UrScript {
-        return Err(ImportError::NotImplemented {
-            origin: origin.to_string(),
-            language: language.name(),
-        });
-    }
+    let rules = match language {
+        Language::UrScript => &urscript::RULES,
+        Language::Krl => &krl::RULES,
+        Language::Rapid => {
+            return Err(ImportError::NotImplemented {
+                origin: origin.to_string(),
+                language: language.name(),
+            })
+        }
+    };
     let setup_err = |message: String| ImportError::Setup {
         origin: origin.to_string(),
         message,
     };
     // The setup line first: the robot's joint maxima are needed to read movej's v and a.
-    let (_, comments) = lex::tokenize(text, origin, &urscript::RULES)?;
+    let (_, comments) = lex::tokenize(text, origin, rules)?;
     let setup = lex::setup_of(&comments, origin)?;
     let model_file = robot
         .map(str::to_string)
@@ -565,7 +582,10 @@ pub fn import(
     let path = robots_dir.join(format!("{bare}.toml"));
     let mut model = crate::model::load_robot(&path).map_err(|e| setup_err(e.to_string()))?;
     let (vmax, amax) = joint_maxima(&model);
-    let program = urscript::read(text, origin, vmax, amax)?;
+    let program = match language {
+        Language::Krl => krl::read(text, origin, dat, model.joints.len())?,
+        _ => urscript::read(text, origin, vmax, amax)?,
+    };
     let placement = setup.base.unwrap_or_else(Pose::identity);
     let tool = model.tool;
     model.base = placement * model.base;

@@ -83,7 +83,7 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
     let mut warned_limits = false;
     let root_inv = ctx.root().inverse();
     let steps = &r.program;
-    for (i, s) in steps.iter().enumerate() {
+    for s in steps {
         let line = s.line();
         let cmd = command_of(s);
         match s {
@@ -294,7 +294,6 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
                 ));
             }
         }
-        let _ = i;
     }
     out.push("end".into());
     let mut text = out.join("\n");
