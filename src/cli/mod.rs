@@ -235,11 +235,11 @@ enum Command {
         #[arg(short, long, value_name = "FILE")]
         output: Option<PathBuf>,
     },
-    /// Run a program and write what it executed as a robot controller program (URScript).
+    /// Run a program and write what it executed as a robot controller program (URScript, KRL).
     Export {
         /// The robosim program (Rhai script) to run and export.
         program: PathBuf,
-        /// The language: urscript (KRL and RAPID are not implemented yet).
+        /// The language: urscript or krl (RAPID is not implemented yet).
         #[arg(long, value_name = "LANGUAGE")]
         to: String,
         /// Directory for the written files (default: the current directory).
@@ -255,9 +255,9 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         scene: Option<PathBuf>,
     },
-    /// Read a controller program (URScript .script) back and run it in the simulator.
+    /// Read a controller program (URScript .script, KRL .src + .dat) back and run it.
     Import {
-        /// The file to read (robosim reads URScript .script files).
+        /// The file to read: URScript .script or KRL .src (its .dat beside it).
         file: PathBuf,
         /// The robot (a name in the robots directory, e.g. `ur5`) for a file without a
         /// robosim-setup line; overrides the one the line names.

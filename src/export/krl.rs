@@ -430,11 +430,11 @@ impl Reader<'_> {
                 let name = self.c.ident("the point's name")?;
                 self.c.expect_sym("=")?;
                 let p = self.aggregate()?;
-                let ok = match (&p, kind.to_ascii_uppercase().as_str()) {
-                    (Point::Axis(_), "E6AXIS" | "AXIS") => true,
-                    (Point::Frame(_), "E6POS" | "POS" | "FRAME") => true,
-                    _ => false,
-                };
+                let ok = matches!(
+                    (&p, kind.to_ascii_uppercase().as_str()),
+                    (Point::Axis(_), "E6AXIS" | "AXIS")
+                        | (Point::Frame(_), "E6POS" | "POS" | "FRAME")
+                );
                 if !ok {
                     return Err(self.c.error_at(
                         &self.c.toks[self.c.i.saturating_sub(1)],
@@ -499,9 +499,9 @@ impl Reader<'_> {
             return Ok(Point::Axis(q));
         }
         for (k, _) in &comps {
-            if !["X", "Y", "Z", "A", "B", "C", "S", "T"].contains(&k.as_str())
-                && !(k.starts_with('E') && k.len() == 2)
-            {
+            let frame_key = ["X", "Y", "Z", "A", "B", "C", "S", "T"].contains(&k.as_str())
+                || (k.starts_with('E') && k.len() == 2);
+            if !frame_key {
                 return Err(self.c.error_at(
                     &open,
                     format!("unexpected component `{k}` in a frame (X, Y, Z, A, B, C, S, T)"),
