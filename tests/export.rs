@@ -695,3 +695,22 @@ fn cli_krl_export_writes_src_and_dat_and_imports_back() {
     assert!(i.status.success(), "{}", stderr(&i));
     assert!(stdout(&i).contains("ran on ur5 in"), "{}", stdout(&i));
 }
+
+#[test]
+fn a_read_back_waiting_for_an_input_no_one_sets_stops_at_the_timeout() {
+    // The input is wired to the cell (a device the read-back does not have): the wait runs
+    // no script operations, yet the run's wall-clock limit still ends it.
+    let text = "# robosim-setup {\"robot\":\"ur5\",\"model\":\"ur5\",\"signals\":[{\"name\":\"part\",\"kind\":\"di\",\"owner\":\"cell\",\"port\":1,\"initial\":0}]}\ndef prog():\n  while not get_standard_digital_in(1):\n    sync()\n  end\nend\n";
+    let imported = import(text, "wait.script", &repo_path("robots"), None).unwrap();
+    let o = ScriptOptions {
+        timeout: Some(std::time::Duration::from_millis(500)),
+        ..opts()
+    };
+    let started = std::time::Instant::now();
+    let e = run_source(&imported.rhai.source, "gen.rhai", &o, quiet()).unwrap_err();
+    assert!(e.message.contains("timeout after 0.5 s"), "{e}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(30));
+    // The error's line maps back to the while loop of the file (line 3, column 3).
+    let at = imported.rhai.origin_of(e.line.unwrap()).unwrap();
+    assert_eq!((at.1, at.2), (3, 3), "{at:?}");
+}

@@ -286,7 +286,7 @@ pub fn write(ctx: &Context) -> Result<(Vec<File>, Vec<Warning>), ExportError> {
                 src.push(format!("  PULSE($OUT[{p}], TRUE, {})", n(*seconds)));
             }
             Step::Sync { name, tasks, .. } => {
-                ctx.warn(&mut w, line, cmd, format!("KRL has no barrier between robot controllers: {name:?} with {} is written as a comment", tasks.join(", ")));
+                ctx.warn(&mut w, line, cmd, format!("barriers between robots are not written to KRL (KUKA.RoboTeam's PROGSYNC is not supported): {name:?} with {} is a comment", tasks.join(", ")));
                 src.push(format!(
                     "  ; barrier {name:?} with {} (not expressible in KRL)",
                     tasks.join(", ")
