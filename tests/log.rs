@@ -478,10 +478,13 @@ move_joints([0.3, -1.9, 1.9, -1.57, -1.57, 0.0]);
         q.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12),
         "{q:?}"
     );
-    // Refused: a path instead of a bare name.
+    // Refused: a path out of the program's directory (files::resolve).
     let bad = script_in(dir.path(), "bad.rhai", "start_log(\"../x.mcap\");");
     let e = run_file(&bad, &opts, quiet()).unwrap_err();
-    assert!(e.message.contains("bare file name"), "{e}");
+    assert!(
+        e.message.contains("refused") && e.message.contains("`..` is not allowed"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -38,6 +38,15 @@ mod proto_check;
 mod live;
 // The teach-in REPL: a pseudo-terminal session, piped sessions, saved programs replayed.
 mod repl;
+// A newcomer's first hour: implausible units warned, errors naming the typed command,
+// typo suggestions, the REPL's start, readable saved programs, robot names and files.
+mod first_hour;
+// The Robotics Toolbox's trajectory functions and the controller's exact recorded rates.
+mod traj;
+// Issue 13: one regression test per item (no input panics, hangs, escapes or loses a file).
+mod hardening;
+// A short in-process fuzzing run of every reader and the script API.
+mod fuzz;
 // Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
 mod picture;
 // Off-line programming: export to URScript and read back, cycle for cycle.

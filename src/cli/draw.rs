@@ -26,7 +26,7 @@ pub struct DrawArgs<'a> {
 
 pub fn draw(a: &DrawArgs<'_>) -> anyhow::Result<ExitCode> {
     let view = View::parse(a.view)?;
-    let model = load_robot(&super::robot_path(a.robot))?;
+    let model = load_robot(&super::robot_path(a.robot)?)?;
     let out = a
         .output
         .map(Path::to_path_buf)
@@ -61,6 +61,6 @@ pub fn draw(a: &DrawArgs<'_>) -> anyhow::Result<ExitCode> {
         },
     );
     save(&canvas, &out)?;
-    println!("wrote {}", out.display());
+    super::output::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

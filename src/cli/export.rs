@@ -98,11 +98,13 @@ pub fn export(a: ExportArgs) -> anyhow::Result<ExitCode> {
         lang.name(),
         out.warnings.len()
     );
-    // The read-back gets ten times the original's wall-clock time (at least 10 s): a wait
-    // for a signal only a device or another robot sets would wait for ever without them.
+    // The read-back gets twice the original's simulated time plus 10 s, and ten times its
+    // wall-clock time (at least 10 s): a wait for a signal only a device or another robot
+    // sets would otherwise wait until the program's simulated-time limit.
     let limit = (started.elapsed() * 10).max(std::time::Duration::from_secs(10));
     let check = ScriptOptions {
         timeout: Some(limit),
+        max_sim_time: (2.0 * run.time + 10.0).min(options.max_sim_time),
         ..options
     };
     verify(&run, &out, &dir, &check);

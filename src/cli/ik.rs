@@ -1,11 +1,16 @@
-//! `robosim ik ROBOT --pose-json M [--all] [--near q1,...] [--deg] [--json]`: every
-//! closed-form IK solution of a target pose, labelled, or the numeric solver's result for
-//! robots without a closed form.
+//! `robosim ik ROBOT (--pose-json M | --xyz X,Y,Z [--ypr A,B,C]) [--all] [--near q1,...]
+//! [--deg] [--json]`: every closed-form IK solution of a target pose, labelled, or the
+//! numeric solver's result for robots without a closed form.
+//!
+//! `--xyz` and `--ypr` are in the units the robot file states (`[robot] units`), millimetres
+//! and degrees when it states none (a URDF file, say); the text output repeats the target
+//! with its units. `--pose-json` is a 4×4 matrix in metres.
 //!
 //! Exit status: 0 solved; 1 the target is unreachable (the reason on stderr); 2 bad input
 //! (robot file, JSON, a matrix that is not a homogeneous transform, `--near` values).
 
 use super::joints::joint_vector;
+use super::output::outln;
 use anyhow::{bail, Context};
 use robosim::kinematics::ik::{
     abb_quadrant, ik_numeric, joint_distance, kuka_turn, turn_of, AnalyticIk, Config, Expand,
@@ -19,7 +24,9 @@ use std::process::ExitCode;
 /// The parsed `ik` arguments.
 pub struct IkArgs<'a> {
     pub robot: &'a str,
-    pub pose_json: &'a str,
+    pub pose_json: Option<&'a str>,
+    pub xyz: Option<&'a str>,
+    pub ypr: Option<&'a str>,
     pub all: bool,
     pub near: Option<&'a str>,
     pub deg: bool,
@@ -27,8 +34,20 @@ pub struct IkArgs<'a> {
 }
 
 pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
-    let model = load_robot(&super::robot_path(args.robot))?;
-    let target = parse_pose(args.pose_json)?;
+    let path = super::robot_path(args.robot)?;
+    let model = load_robot(&path)?;
+    let target = match (args.pose_json, args.xyz) {
+        (Some(m), _) => parse_pose(m)?,
+        (None, Some(xyz)) => {
+            let units = FileUnits::of(&path);
+            let p = xyz_ypr_pose(xyz, args.ypr.unwrap_or("0,0,0"), &units)?;
+            if !args.json {
+                println!("target {}", units.describe(&p));
+            }
+            p
+        }
+        (None, None) => bail!("give the target as --pose-json MATRIX or --xyz X,Y,Z [--ypr A,B,C]"),
+    };
     let near = args
         .near
         .map(|s| joint_vector(&model, "--near", s, args.deg))
@@ -52,7 +71,7 @@ pub fn ik(args: &IkArgs) -> anyhow::Result<ExitCode> {
             if args.json {
                 let list: Vec<Value> = solutions.iter().map(solution_json).collect();
                 let out = json!({ "solver": solver.structure.name(), "solutions": list });
-                println!("{out}");
+                outln!("{out}");
             } else {
                 print_table(&model, &header, &solutions);
             }
@@ -87,7 +106,7 @@ fn numeric(
         s["attempts"] = json!(result.attempts);
         s["position_error"] = json!(result.position_error);
         s["orientation_error"] = json!(result.orientation_error);
-        println!("{}", json!({ "solver": "numeric", "solutions": [s] }));
+        outln!("{}", json!({ "solver": "numeric", "solutions": [s] }));
     } else {
         let state = if result.converged {
             "converged"
@@ -130,6 +149,102 @@ fn sort_nearest_first(solutions: &mut [IkSolution], reference: &[f64]) {
                 .total_cmp(&joint_distance(&b.joints, reference, None))
         })
     });
+}
+
+/// The length and angle units a robot file states (`[robot] units`), mm and degrees when it
+/// states none or cannot be read as TOML.
+pub struct FileUnits {
+    pub length: &'static str,
+    pub angle: &'static str,
+}
+
+impl FileUnits {
+    pub fn of(path: &std::path::Path) -> FileUnits {
+        let units = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| t.parse::<toml::Table>().ok())
+            .and_then(|t| t.get("robot")?.get("units").cloned());
+        let get = |k: &str| {
+            units
+                .as_ref()
+                .and_then(|u| u.get(k))
+                .and_then(|v| v.as_str().map(str::to_string))
+        };
+        FileUnits {
+            length: if get("length").as_deref() == Some("m") {
+                "m"
+            } else {
+                "mm"
+            },
+            angle: if get("angle").as_deref() == Some("rad") {
+                "rad"
+            } else {
+                "deg"
+            },
+        }
+    }
+
+    fn metres(&self, v: f64) -> f64 {
+        if self.length == "m" {
+            v
+        } else {
+            v / 1000.0
+        }
+    }
+
+    fn radians(&self, v: f64) -> f64 {
+        if self.angle == "rad" {
+            v
+        } else {
+            v.to_radians()
+        }
+    }
+
+    /// The pose in these units: `x = 400 mm, ... yaw-pitch-roll (0°, 180°, 0°)`.
+    fn describe(&self, p: &Pose) -> String {
+        let t = p.translation.vector;
+        let l = |v: f64| {
+            if self.length == "m" {
+                format!("{v} m")
+            } else {
+                format!("{} mm", (v * 1e3 * 1e9).round() / 1e9)
+            }
+        };
+        let a = |v: f64| {
+            if self.angle == "rad" {
+                format!("{v} rad")
+            } else {
+                format!("{}°", (v.to_degrees() * 1e9).round() / 1e9)
+            }
+        };
+        let [y, pi, r] = robosim::math::ypr_from_rotation(&p.rotation);
+        format!(
+            "x = {}, y = {}, z = {}, yaw-pitch-roll Rz·Ry·Rx = ({}, {}, {})",
+            l(t.x),
+            l(t.y),
+            l(t.z),
+            a(y),
+            a(pi),
+            a(r)
+        )
+    }
+}
+
+/// The pose of `--xyz X,Y,Z --ypr A,B,C` in the robot file's units.
+fn xyz_ypr_pose(xyz: &str, ypr: &str, units: &FileUnits) -> anyhow::Result<Pose> {
+    let three = |flag: &str, s: &str, unit: &str| -> anyhow::Result<[f64; 3]> {
+        let v = super::joints::parse_joints(flag, s)?;
+        <[f64; 3]>::try_from(v.as_slice()).map_err(|_| {
+            anyhow::anyhow!("{flag} takes 3 values in {unit}, got {} in {s:?}", v.len())
+        })
+    };
+    let [x, y, z] = three("--xyz", xyz, units.length)?;
+    let [a, b, c] = three("--ypr", ypr, units.angle)?;
+    let r = robosim::math::rotation_from_ypr(units.radians(a), units.radians(b), units.radians(c));
+    Ok(robosim::math::pose_from_parts(
+        r,
+        robosim::math::Vec3::new(units.metres(x), units.metres(y), units.metres(z)),
+    ))
 }
 
 /// Parses a 4×4 row-major homogeneous matrix (metres) given as JSON.
@@ -183,7 +298,7 @@ fn solution_json(s: &IkSolution) -> Value {
 /// A table in degrees (millimetres for prismatic joints) with labels and a limits column.
 fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
     let n = solutions.len();
-    println!(
+    outln!(
         "robot  {} ({} joints), {header}: {n} solution{}",
         model.name,
         model.dof(),
@@ -195,7 +310,7 @@ fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
         .enumerate()
         .map(|(i, j)| format!("q{} = {}", i + 1, j.name))
         .collect();
-    println!("joints {}", names.join(", "));
+    outln!("joints {}", names.join(", "));
     let width = solutions
         .iter()
         .map(|s| s.config.label().len())
@@ -206,7 +321,7 @@ fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
     for i in 0..model.dof() {
         head.push_str(&format!(" {:>11}", format!("q{}", i + 1)));
     }
-    println!("{head}  limits");
+    outln!("{head}  limits");
     for (k, s) in solutions.iter().enumerate() {
         let mut line = format!("{:>3}  {:<width$}", k + 1, s.config.label());
         for (j, v) in model.joints.iter().zip(&s.joints) {
@@ -226,7 +341,7 @@ fn print_table(model: &RobotModel, header: &str, solutions: &[IkSolution]) {
                 .collect();
             format!("outside ({})", outside.join(", "))
         };
-        println!("{line}  {limits}");
+        outln!("{line}  {limits}");
     }
 }
 

@@ -16,13 +16,15 @@ mod joints;
 mod live;
 mod log;
 mod manifest;
+pub mod output;
 mod plot;
 mod repl;
 mod run;
 mod workspace;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -39,29 +41,46 @@ struct Cli {
 /// Options shared by the commands that run scripts.
 #[derive(clap::Args, Clone)]
 pub struct ScriptArgs {
-    /// Robot file the script gets with `robot()`.
-    #[arg(long, value_name = "FILE")]
-    robot: Option<PathBuf>,
-    /// Directory `load_robot("name")` reads `name.toml` from.
-    #[arg(long, value_name = "DIR", default_value = "robots")]
-    robots_dir: PathBuf,
-    /// Stop a script after this many Rhai operations (runaway-loop guard).
-    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations)]
+    /// Robot file the script gets with `robot()`, or a robot name from the robots directory
+    /// (`ur5`); checked before the script starts.
+    #[arg(long, value_name = "FILE|NAME")]
+    robot: Option<String>,
+    /// Directory `load_robot("name")` reads `name.toml` from [default: ./robots if it exists,
+    /// else the robots directory of the source robosim was built from].
+    #[arg(long, value_name = "DIR")]
+    robots_dir: Option<PathBuf>,
+    /// Stop a script after this many Rhai operations (runaway-loop guard; at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::script::ScriptOptions::default().max_operations, value_parser = clap::value_parser!(u64).range(1..))]
     max_operations: u64,
+    /// Stop a program whose moves and waits would run the robot's clock past this many
+    /// simulated seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = robosim::script::DEFAULT_MAX_SIM_TIME, value_parser = positive_seconds)]
+    max_sim_time: f64,
     /// Scene file (TOML) with the cell's objects; every move is checked against it.
     #[arg(long, value_name = "FILE")]
     scene: Option<PathBuf>,
 }
 
 impl ScriptArgs {
-    fn options(&self) -> robosim::script::ScriptOptions {
-        robosim::script::ScriptOptions {
-            robot: self.robot.clone(),
-            robots_dir: self.robots_dir.clone(),
+    fn options(&self) -> anyhow::Result<robosim::script::ScriptOptions> {
+        let robots_dir = robots_dir(self.robots_dir.as_deref());
+        // The robot file is checked before anything runs (bad input: exit status 2).
+        let robot = match &self.robot {
+            Some(r) => {
+                let path = robot_path_in(r, &robots_dir).context("--robot")?;
+                robosim::model::load_robot(&path).context("--robot")?;
+                Some(path)
+            }
+            None => None,
+        };
+        Ok(robosim::script::ScriptOptions {
+            robot,
+            robots_dir,
             max_operations: self.max_operations,
+            max_sim_time: self.max_sim_time,
             scene: self.scene.clone(),
             ..Default::default()
-        }
+        })
     }
 }
 
@@ -71,14 +90,14 @@ pub struct LogArgs {
     /// Record the run to this MCAP file (simulated time; opens in Foxglove).
     #[arg(long, value_name = "FILE")]
     log: Option<PathBuf>,
-    /// Write /joint_states and /tcp every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every)]
+    /// Write /joint_states and /tcp every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().joints_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_every: u32,
-    /// Write /tf every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every)]
+    /// Write /tf every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().tf_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_tf_every: u32,
-    /// Write the TCP path on /scene every N cycles.
-    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every)]
+    /// Write the TCP path on /scene every N cycles (at least 1).
+    #[arg(long, value_name = "N", default_value_t = robosim::log::RecordRate::default().scene_every, value_parser = clap::value_parser!(u32).range(1..))]
     log_scene_every: u32,
 }
 
@@ -161,8 +180,20 @@ enum Command {
         /// Robot file, or the name of a file in robots/ (e.g. `ur5`).
         robot: String,
         /// Target TCP pose: a 4×4 row-major homogeneous matrix in metres, as JSON.
-        #[arg(long, value_name = "MATRIX", allow_hyphen_values = true)]
-        pose_json: String,
+        #[arg(long, value_name = "MATRIX", allow_hyphen_values = true, required_unless_present = "xyz", conflicts_with_all = ["xyz", "ypr"])]
+        pose_json: Option<String>,
+        /// Target TCP position x,y,z in the robot file's length unit (mm by default).
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        xyz: Option<String>,
+        /// Target orientation as yaw,pitch,roll (Rz·Ry·Rx) in the robot file's angle unit
+        /// (degrees by default); default 0,0,0. Needs --xyz.
+        #[arg(
+            long,
+            value_name = "A,B,C",
+            allow_hyphen_values = true,
+            requires = "xyz"
+        )]
+        ypr: Option<String>,
         /// Every 2π-equivalent inside the limits as its own solution (plus out-of-limit ones).
         #[arg(long)]
         all: bool,
@@ -300,8 +331,17 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-/// Parses the arguments and runs the command.
+/// Parses the arguments and runs the command; a failed write to standard output (other
+/// than a reader hanging up) is reported at the end.
 pub fn run() -> anyhow::Result<ExitCode> {
+    let code = command()?;
+    if let Some(e) = output::finish() {
+        anyhow::bail!("cannot write to standard output: {e}");
+    }
+    Ok(code)
+}
+
+fn command() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run {
@@ -318,11 +358,11 @@ pub fn run() -> anyhow::Result<ExitCode> {
                 live,
                 log: log.log,
                 log_rate: robosim::log::RecordRate {
-                    joints_every: log.log_every.max(1),
-                    tf_every: log.log_tf_every.max(1),
-                    scene_every: log.log_scene_every.max(1),
+                    joints_every: log.log_every,
+                    tf_every: log.log_tf_every,
+                    scene_every: log.log_scene_every,
                 },
-                ..args.options()
+                ..args.options()?
             };
             run::run(&script, &opts)
         }
@@ -340,7 +380,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
                 robosim::script::ScriptOptions {
                     log,
                     live,
-                    ..args.options()
+                    ..args.options()?
                 },
                 points,
             )
@@ -355,7 +395,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             } => log::export(&file, &topic, out.as_deref()),
             LogCommand::Recover { input, output } => log::recover(&input, &output),
         },
-        Command::Check { paths, args, check } => check::check(&paths, &args.options(), &check),
+        Command::Check { paths, args, check } => check::check(&paths, &args.options()?, &check),
         Command::Fk {
             robot,
             joints,
@@ -365,13 +405,17 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Ik {
             robot,
             pose_json,
+            xyz,
+            ypr,
             all,
             near,
             deg,
             json,
         } => ik::ik(&ik::IkArgs {
             robot: &robot,
-            pose_json: &pose_json,
+            pose_json: pose_json.as_deref(),
+            xyz: xyz.as_deref(),
+            ypr: ypr.as_deref(),
             all,
             near: near.as_deref(),
             deg,
@@ -450,12 +494,74 @@ pub fn run() -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Resolves a robot argument: an existing path, or a bare name looked up as `robots/NAME.toml`.
-pub fn robot_path(arg: &str) -> PathBuf {
+/// A positive, finite number of seconds (`--max-sim-time`).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s}: expected a positive number of seconds"))
+    }
+}
+
+/// The robots directory: `given`, else `./robots` when it exists, else the `robots`
+/// directory of the source tree this binary was built from (so that robot names work from
+/// any directory after `cargo install --path .`), else `./robots` (which then does not exist).
+pub fn robots_dir(given: Option<&Path>) -> PathBuf {
+    if let Some(d) = given {
+        return d.to_path_buf();
+    }
+    let here = PathBuf::from("robots");
+    if here.is_dir() {
+        return here;
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    if built.is_dir() {
+        built
+    } else {
+        here
+    }
+}
+
+/// Resolves a robot argument with the default robots directory (see [`robot_path_in`]).
+pub fn robot_path(arg: &str) -> anyhow::Result<PathBuf> {
+    robot_path_in(arg, &robots_dir(None))
+}
+
+/// Resolves a robot argument: a file (an existing path, or anything with a `/` or ending in
+/// `.toml`), else a robot name looked up as `NAME.toml` in `dir`; an unknown name is an
+/// error that lists the robots there.
+pub fn robot_path_in(arg: &str, dir: &Path) -> anyhow::Result<PathBuf> {
     let p = PathBuf::from(arg);
     if p.exists() || arg.contains('/') || arg.ends_with(".toml") {
-        p
-    } else {
-        PathBuf::from("robots").join(format!("{arg}.toml"))
+        return Ok(p);
     }
+    let file = dir.join(format!("{arg}.toml"));
+    if file.is_file() {
+        return Ok(file);
+    }
+    let files = robosim::script::RobotFiles {
+        robot: None,
+        robots_dir: dir.to_path_buf(),
+        scene: None,
+    };
+    let known = files.available();
+    if !dir.is_dir() {
+        anyhow::bail!(
+            "no robot named {arg:?}: the robots directory {} does not exist (give a robot file, or --robots-dir DIR)",
+            dir.display()
+        );
+    }
+    anyhow::bail!(
+        "no robot named {arg:?} in {} (robots there: {}); give a robot name or a robot file",
+        dir.display(),
+        if known.is_empty() {
+            "none".to_string()
+        } else {
+            known.join(", ")
+        }
+    )
 }

@@ -26,7 +26,7 @@ fn robot_candidates(
     robot: Option<&str>,
 ) -> anyhow::Result<Vec<PathBuf>> {
     if let Some(r) = robot {
-        return Ok(vec![super::robot_path(r)]);
+        return Ok(vec![super::robot_path(r)?]);
     }
     let info = robosim::log::info(recording)?;
     let meta = info.metadata.get("robosim");
@@ -44,7 +44,11 @@ fn robot_candidates(
         }
     }
     if let Some(name) = &samples.robot {
-        out.push(super::robot_path(name));
+        // A name the robots directory lacks is still tried (and listed when none exists).
+        out.push(
+            super::robot_path(name)
+                .unwrap_or_else(|_| super::robots_dir(None).join(format!("{name}.toml"))),
+        );
     }
     let mut unique: Vec<PathBuf> = Vec::new();
     for p in out {
@@ -130,6 +134,6 @@ pub fn plot(
         })?;
     let canvas = kind.plot(&t)?;
     save(&canvas, &out)?;
-    println!("wrote {}", out.display());
+    super::output::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,7 @@
 //! `robosim run SCRIPT`: runs a program; a script error prints `file:line:column`, the source
 //! line with a caret under the column, and the message. Ctrl-C stops the script cleanly.
 
+use super::output::outln;
 use robosim::script::{run_file, PrintSink, ScriptError, ScriptOptions};
 use std::io::Write;
 use std::path::Path;
@@ -28,7 +29,7 @@ pub fn run(script: &Path, opts: &ScriptOptions) -> anyhow::Result<ExitCode> {
                         .iter()
                         .map(|(what, s)| format!("{what} {s:.3} s"))
                         .collect();
-                    println!(
+                    outln!(
                         "task {}: busy {:.3} s, waiting {waiting:.3} s{}",
                         t.name,
                         t.busy,
@@ -40,10 +41,10 @@ pub fn run(script: &Path, opts: &ScriptOptions) -> anyhow::Result<ExitCode> {
                     );
                 }
                 if let Some(t) = report.cell_time {
-                    println!("cell cycle time: {t:.3} s ({} tasks)", report.tasks.len());
+                    outln!("cell cycle time: {t:.3} s ({} tasks)", report.tasks.len());
                 }
             } else if let (Some(robot), Some(t)) = (&report.robot, report.cycle_time) {
-                println!("cycle time: {t:.3} s ({robot})");
+                outln!("cycle time: {t:.3} s ({robot})");
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -54,7 +54,7 @@ pub fn workspace_cmd(
     if !(4..=1000).contains(&cells) {
         anyhow::bail!("--cells {cells}: expected 4 to 1000 cells along a side");
     }
-    let model = load_robot(&super::robot_path(robot))?;
+    let model = load_robot(&super::robot_path(robot)?)?;
     let planar = workspace::planar(&model);
     let plane = plane.unwrap_or(if planar.is_some() {
         Plane::Xy
@@ -69,7 +69,7 @@ pub fn workspace_cmd(
     let canvas = draw_workspace(&map)?;
     save(&canvas, &out)?;
     let count = |c: u8| map.cells.iter().filter(|v| **v >= c).count();
-    println!(
+    super::output::outln!(
         "wrote {} ({} cells reachable, {} of them dexterous)",
         out.display(),
         count(REACHABLE),

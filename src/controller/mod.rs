@@ -27,6 +27,7 @@ mod points;
 
 pub use crate::world::{Body, Contact};
 pub use error::{ControllerError, PathPoint};
+pub use plan::SINGULARITY_WARNING;
 pub use points::{points_from_toml, points_to_toml, PointsError, TaughtPoint};
 
 use crate::kinematics::ik::{AnalyticIk, Config, Expand, IkSolution};
@@ -56,6 +57,23 @@ pub enum CollisionMode {
 
 /// Default interpolation cycle (s).
 pub const DEFAULT_CYCLE_TIME: Real = 0.004;
+
+/// Most interpolation cycles one move may take (1000 s at the default 4 ms cycle): a
+/// longer move (a speed of nearly 0, a move of days) is an error before anything is planned
+/// or allocated.
+pub const MAX_MOVE_CYCLES: usize = 250_000;
+/// Most cycles kept in memory by [`Controller::set_recording`] (400 s at 4 ms); a move or
+/// wait that would pass it is an error (clear or stop the recording first).
+pub const MAX_RECORDED_CYCLES: usize = 100_000;
+/// Most taught points one controller keeps.
+pub const MAX_POINTS: usize = 10_000;
+/// Lowest speed override (%): KUKA's smallest override step.
+pub const MIN_OVERRIDE_PERCENT: Real = 1.0;
+/// Lowest PTP velocity and acceleration fraction of the joints' maxima.
+pub const MIN_PTP_FRACTION: Real = 1e-3;
+/// Lowest LIN/CIRC speed (m/s) and acceleration (m/s²), and orientation speed (rad/s) and
+/// acceleration (rad/s²): 0.1 mm/s, 0.1 mm/s², 1e-4 rad/s (0.006°/s), 1e-4 rad/s².
+pub const MIN_CARTESIAN_RATE: Real = 1e-4;
 
 /// Program speeds, changed by `speed(...)`-style commands.
 #[derive(Debug, Clone, PartialEq)]
@@ -194,6 +212,10 @@ pub enum Event {
         time: Real,
         /// Where the command was given ([`Controller::set_origin`]), if known.
         origin: Option<Origin>,
+        /// The joints the move is planned to end at (a blended move leaves its path before).
+        target: Vec<Real>,
+        /// The zone radius asked for (m), if any.
+        zone: Option<Real>,
     },
     MoveFinished {
         command: &'static str,
@@ -237,6 +259,30 @@ pub trait CycleObserver {
         false
     }
 }
+
+/// Something worth telling the user that is not an error: the command went ahead. The
+/// controller only collects notes ([`Controller::take_notes`]); the front end words them.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Note {
+    /// A revolute joint target beyond one turn (|q| > 2π rad): most likely degrees given
+    /// where radians are expected. Targets equal to a taught point or a named configuration
+    /// are not noted.
+    ImplausibleAngle {
+        command: &'static str,
+        /// 1-based joint number and name.
+        index: usize,
+        joint: String,
+        /// The target (rad).
+        value: Real,
+    },
+    /// Collision checks are on, but the active tool has no collision shapes although its TCP
+    /// is `offset` (m, more than [`TOOL_SHAPE_NOTE_DISTANCE`]) from the flange: the tool
+    /// passes through the cell unchecked. Noted once per tool.
+    ToolWithoutShapes { offset: Real },
+}
+
+/// A tool whose TCP is farther than this from the flange (m) should have collision shapes.
+pub const TOOL_SHAPE_NOTE_DISTANCE: Real = 0.001;
 
 /// What a finished move did.
 #[derive(Debug, Clone, PartialEq)]
@@ -330,6 +376,14 @@ pub struct Controller {
     warnings: Vec<ControllerError>,
     /// Where the commands now being given come from ([`Controller::set_origin`]).
     origin: Option<Origin>,
+    /// Notes since the last [`Controller::take_notes`].
+    notes: Vec<Note>,
+    /// The tool without shapes was noted already (reset when the tool changes).
+    tool_noted: bool,
+    /// Index of each taught point in `points`, by name.
+    point_index: std::collections::HashMap<String, usize>,
+    /// The simulated time (s) no move or wait may pass ([`Controller::set_time_limit`]).
+    time_limit: Real,
     /// Deferred delivery ([`Controller::set_deferred`]) and its outbox.
     deferred: bool,
     outbox: outbox::Outbox,
@@ -382,10 +436,188 @@ impl Controller {
             collision_step: DEFAULT_COLLISION_STEP,
             warnings: Vec::new(),
             origin: None,
+            notes: Vec::new(),
+            tool_noted: false,
+            point_index: std::collections::HashMap::new(),
+            time_limit: Real::INFINITY,
             deferred: false,
             outbox: outbox::Outbox::default(),
             model,
         }
+    }
+
+    /// Puts the robot at rest at joints `q` without a motion (a simulator's start state, as
+    /// if it had been left there): no cycles, no time. Only before the first move; `q` must
+    /// be inside the limits.
+    pub fn place_at(&mut self, q: &[Real]) -> Result<(), ControllerError> {
+        if q.len() != self.model.dof() {
+            return Err(ControllerError::Kinematics(
+                crate::kinematics::KinematicsError::WrongJointCount {
+                    robot: self.model.name.clone(),
+                    expected: self.model.dof(),
+                    got: q.len(),
+                },
+            ));
+        }
+        if self.time != 0.0 || self.pending.is_some() {
+            return Err(invalid(
+                "place_at",
+                "the robot can only be placed before its first motion".into(),
+            ));
+        }
+        if let Some(v) = self.model.limit_violations(q).next() {
+            return Err(invalid("place_at", v.to_string()));
+        }
+        self.q.copy_from_slice(q);
+        self.halt();
+        Ok(())
+    }
+
+    /// The notes collected since the last call (oldest first).
+    pub fn take_notes(&mut self) -> Vec<Note> {
+        std::mem::take(&mut self.notes)
+    }
+
+    /// Notes made since `mark` (a length of the list) are reported under `command`, the
+    /// command as given (`move_joints` rather than the `move_ptp` it is carried out as).
+    pub(super) fn relabel_notes(&mut self, mark: usize, command: &'static str) {
+        for n in self.notes.iter_mut().skip(mark) {
+            if let Note::ImplausibleAngle { command: c, .. } = n {
+                *c = command;
+            }
+        }
+    }
+
+    /// How many notes are waiting (a mark for [`Controller::relabel_notes`]).
+    pub(super) fn note_mark(&self) -> usize {
+        self.notes.len()
+    }
+
+    /// Notes revolute joint targets beyond one turn, unless `q` is a taught point's or a
+    /// named configuration's joints (those are deliberate).
+    pub(super) fn note_joint_target(&mut self, command: &'static str, q: &[Real]) {
+        let known = self.points.iter().any(|p| p.joints == q)
+            || self.model.configurations.iter().any(|(_, c)| c == q);
+        if known {
+            return;
+        }
+        for (i, (j, v)) in self.model.joints.iter().zip(q).enumerate() {
+            if j.motion.is_revolute() && v.abs() > 2.0 * std::f64::consts::PI + 1e-9 {
+                self.notes.push(Note::ImplausibleAngle {
+                    command,
+                    index: i + 1,
+                    joint: j.name.clone(),
+                    value: *v,
+                });
+            }
+        }
+    }
+
+    /// Notes (once per tool) a tool without collision shapes whose TCP is away from the
+    /// flange, when collision checks are on.
+    pub(super) fn note_tool_shapes(&mut self) {
+        let checking = self.collision_mode != CollisionMode::Off
+            && self.world.as_ref().is_some_and(|w| !w.is_empty());
+        let offset = self.tool.translation.vector.norm();
+        if checking
+            && !self.tool_noted
+            && !self.checker.has_tool_shapes()
+            && offset > TOOL_SHAPE_NOTE_DISTANCE
+        {
+            self.tool_noted = true;
+            self.notes.push(Note::ToolWithoutShapes { offset });
+        }
+    }
+
+    /// The joints without a `max_velocity` or `max_acceleration` in the robot file (a file
+    /// meant for kinematics only): motion commands refuse to plan with them.
+    pub(super) fn check_motion_limits(&self, command: &'static str) -> Result<(), ControllerError> {
+        let missing: Vec<String> = self
+            .model
+            .joints
+            .iter()
+            .filter(|j| !j.has_motion_limits())
+            .map(|j| {
+                let what = match (j.max_velocity > 0.0, j.max_acceleration > 0.0) {
+                    (false, false) => "max_velocity and max_acceleration",
+                    (false, true) => "max_velocity",
+                    _ => "max_acceleration",
+                };
+                format!("{} ({what})", j.name)
+            })
+            .collect();
+        if missing.is_empty() {
+            return Ok(());
+        }
+        let file = self
+            .model
+            .path
+            .as_ref()
+            .map(|p| format!(" {}", p.display()))
+            .unwrap_or_default();
+        Err(invalid(
+            command,
+            format!(
+                "{} cannot move: the robot file{file} gives no speed limits for joint{} {}; motion commands need max_velocity and max_acceleration for every joint",
+                self.model.name,
+                if missing.len() == 1 { "" } else { "s" },
+                missing.join(", ")
+            ),
+        ))
+    }
+
+    /// Sets the simulated time (s since the controller started) that no move or wait may
+    /// pass: one that would is an error before it starts, and the robot stays where it is.
+    /// Unlimited ([`Real::INFINITY`]) unless set; the script layer sets the program's limit.
+    pub fn set_time_limit(&mut self, seconds: Real) -> Result<(), ControllerError> {
+        if seconds.is_nan() || seconds <= 0.0 {
+            return Err(invalid(
+                "time limit",
+                format!(
+                    "the simulated-time limit must be a positive number of seconds, got {seconds}"
+                ),
+            ));
+        }
+        self.time_limit = seconds;
+        Ok(())
+    }
+
+    /// The simulated-time limit (s); [`Real::INFINITY`] when unlimited.
+    pub fn time_limit(&self) -> Real {
+        self.time_limit
+    }
+
+    /// An error if running `cycles` more cycles would pass the time limit or overfill the
+    /// in-memory recording; `Interrupted` if a stop was requested.
+    pub(super) fn check_budget(
+        &self,
+        command: &'static str,
+        cycles: usize,
+    ) -> Result<(), ControllerError> {
+        if crate::interrupt::requested() {
+            return Err(ControllerError::Interrupted { command });
+        }
+        let end = self.time + cycles as Real * self.cycle_time;
+        if end > self.time_limit * (1.0 + 1e-12) {
+            return Err(ControllerError::TimeLimit {
+                command,
+                needed: cycles as Real * self.cycle_time,
+                time: self.time,
+                limit: self.time_limit,
+            });
+        }
+        if let Some(r) = &self.recording {
+            if r.len() + cycles > MAX_RECORDED_CYCLES {
+                return Err(invalid(
+                    command,
+                    format!(
+                        "record(true) keeps at most {MAX_RECORDED_CYCLES} cycles in memory; {} are kept and this would add {cycles} (clear_trajectory() or record(false) first)",
+                        r.len()
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Sets where the following commands come from (a script line), or clears it: their
@@ -450,18 +682,27 @@ impl Controller {
     /// Changes the program speeds (validated).
     pub fn set_speeds(&mut self, s: Speeds) -> Result<(), ControllerError> {
         let cmd = "speed";
-        if !(s.override_percent > 0.0 && s.override_percent <= 100.0) {
+        if !(s.override_percent >= MIN_OVERRIDE_PERCENT && s.override_percent <= 100.0) {
             return Err(invalid(
                 cmd,
-                format!("override {} % is outside (0, 100] %", s.override_percent),
+                format!(
+                    "override {} % is outside [{MIN_OVERRIDE_PERCENT}, 100] %",
+                    crate::math::fmt_real(s.override_percent)
+                ),
             ));
         }
         for (what, v) in [
             ("PTP velocity fraction", s.ptp_velocity),
             ("PTP acceleration fraction", s.ptp_acceleration),
         ] {
-            if !(v > 0.0 && v <= 1.0) {
-                return Err(invalid(cmd, format!("{what} {v} is outside (0, 1]")));
+            if !(MIN_PTP_FRACTION..=1.0).contains(&v) {
+                return Err(invalid(
+                    cmd,
+                    format!(
+                        "{what} {} is outside [{MIN_PTP_FRACTION}, 1]",
+                        crate::math::fmt_real(v)
+                    ),
+                ));
             }
         }
         for (what, v) in [
@@ -470,10 +711,13 @@ impl Controller {
             ("rotation speed (rad/s)", s.rot_velocity),
             ("rotation acceleration (rad/s²)", s.rot_acceleration),
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && v >= MIN_CARTESIAN_RATE) {
                 return Err(invalid(
                     cmd,
-                    format!("{what} must be a positive number, got {v}"),
+                    format!(
+                        "{what} must be a number of at least {MIN_CARTESIAN_RATE}, got {}",
+                        crate::math::fmt_real(v)
+                    ),
                 ));
             }
         }
@@ -500,6 +744,7 @@ impl Controller {
         self.flush()?;
         self.tool = flange_from_tcp;
         self.tool_correction = self.model.tool.inverse() * flange_from_tcp;
+        self.tool_noted = false;
         Ok(())
     }
 
@@ -512,6 +757,7 @@ impl Controller {
     ) -> Result<(), ControllerError> {
         self.flush()?;
         self.checker.set_tool_shapes(&self.model, shapes)?;
+        self.tool_noted = false;
         Ok(())
     }
 
@@ -555,33 +801,13 @@ impl Controller {
 
     /// Configuration label of joints `q` (empty for robots without a closed-form solver).
     pub fn config_of(&mut self, q: &[Real]) -> Config {
-        let Some(ik) = &self.ik else {
-            return Config::default();
-        };
-        let Ok(_) = forward_kinematics(&self.model, &mut self.fk, q) else {
-            return Config::default();
-        };
-        let target = self.fk.world_from_tcp;
-        if ik
-            .solve(&self.model, &target, Expand::OnePerBranch, &mut self.ik_out)
-            .is_err()
-        {
-            return Config::default();
-        }
-        self.ik_out
-            .iter()
-            .min_by(|a, b| {
-                plan::wrapped_distance(&a.joints, q)
-                    .total_cmp(&plan::wrapped_distance(&b.joints, q))
-            })
-            .map(|s| Config {
-                turns: q
-                    .iter()
-                    .map(|v| crate::kinematics::ik::turn_of(*v))
-                    .collect(),
-                ..s.config.clone()
-            })
-            .unwrap_or_default()
+        config_of(
+            &self.model,
+            self.ik.as_ref(),
+            &mut self.fk,
+            &mut self.ik_out,
+            q,
+        )
     }
 
     /// The last finished move.
@@ -620,22 +846,61 @@ impl Controller {
 
     /// Waits `seconds` (rounded up to whole cycles) with the robot at rest.
     pub fn wait(&mut self, seconds: Real) -> Result<(), ControllerError> {
+        let n = self.wait_begin(seconds)?;
+        self.wait_cycles(0, n, n)?;
+        self.wait_end(n);
+        Ok(())
+    }
+
+    /// The first part of [`Controller::wait`]: checks `seconds` and the time limit, completes
+    /// a pending blended move, brings the robot to rest; the number of cycles to wait. A
+    /// caller that delivers the cycles as they are queued (a cell, in deferred mode) queues a
+    /// long wait in parts with [`Controller::wait_cycles`] and ends it with
+    /// [`Controller::wait_end`], so that the outbox never holds days of cycles.
+    pub fn wait_begin(&mut self, seconds: Real) -> Result<usize, ControllerError> {
         if !(seconds.is_finite() && seconds >= 0.0) {
             return Err(invalid(
                 "wait",
-                format!("wait time must be a non-negative number of seconds, got {seconds}"),
+                format!(
+                    "wait time must be a non-negative number of seconds, got {}",
+                    crate::math::fmt_real(seconds)
+                ),
             ));
+        }
+        if self.time + seconds > self.time_limit * (1.0 + 1e-12) {
+            return Err(ControllerError::TimeLimit {
+                command: "wait",
+                needed: seconds,
+                time: self.time,
+                limit: self.time_limit,
+            });
         }
         self.flush()?;
         let n = (seconds / self.cycle_time - 1e-9).ceil().max(0.0) as usize;
+        self.check_budget("wait", n)?;
         self.qd.iter_mut().for_each(|v| *v = 0.0);
         self.qdd.iter_mut().for_each(|v| *v = 0.0);
+        Ok(n)
+    }
+
+    /// Cycles `from .. from + k` of a wait of `n` cycles ([`Controller::wait_begin`]).
+    pub fn wait_cycles(&mut self, from: usize, k: usize, n: usize) -> Result<(), ControllerError> {
         let q = self.q.clone();
-        for k in 0..n {
-            if self.emit(&q) {
-                return Err(self.stopped("wait", (k + 1) as Real / n as Real, k + 1));
+        let zero = vec![0.0; q.len()];
+        for c in from..from + k {
+            // A long wait with observers (a recording) takes a while: Ctrl-C stops it.
+            if c % 4096 == 4095 && crate::interrupt::requested() {
+                return Err(ControllerError::Interrupted { command: "wait" });
+            }
+            if self.emit(&q, Some((&zero, &zero))) {
+                return Err(self.stopped("wait", (c + 1) as Real / n as Real, c + 1));
             }
         }
+        Ok(())
+    }
+
+    /// The end of a wait of `n` cycles: the event that it finished.
+    pub fn wait_end(&mut self, n: usize) {
         let time = self.time;
         self.notify(&Event::MoveFinished {
             command: "wait",
@@ -643,7 +908,6 @@ impl Controller {
             duration: n as Real * self.cycle_time,
             origin: self.origin.clone(),
         });
-        Ok(())
     }
 
     // ---------------------------------------------------------------- the cell
@@ -764,6 +1028,9 @@ impl Controller {
         let mut hit = None;
         let mut contact_event = None;
         for k in 0..cycles {
+            if k % 256 == 255 && crate::interrupt::requested() {
+                return Some((k, ControllerError::Interrupted { command }));
+            }
             let prev = if k == 0 {
                 &self.q[..]
             } else {
@@ -779,6 +1046,9 @@ impl Controller {
                 &self.tool,
                 (self.min_clearance, self.collision_step),
             );
+            if let Err(crate::kinematics::KinematicsError::Interrupted) = found {
+                return Some((k, ControllerError::Interrupted { command }));
+            }
             if let Ok(Some((s, c))) = found {
                 let time = self.time + (k as Real + s) * self.cycle_time;
                 let event = Event::Contact {
@@ -864,6 +1134,12 @@ impl Controller {
                 "a point needs a non-empty name".to_string(),
             ));
         }
+        if !self.point_index.contains_key(name) && self.points.len() >= MAX_POINTS {
+            return Err(invalid(
+                "teach",
+                format!("a controller keeps at most {MAX_POINTS} taught points (delete_point() some first)"),
+            ));
+        }
         self.flush()?;
         let q = self.q.clone();
         let pose = self.tcp_of(&q)?;
@@ -884,27 +1160,45 @@ impl Controller {
             name: name.to_string(),
             time,
         });
-        let idx = match self.points.iter().position(|o| o.name == name) {
-            Some(i) => {
+        let idx = match self.point_index.get(name) {
+            Some(&i) => {
                 self.points[i] = p;
                 i
             }
             None => {
                 self.points.push(p);
-                self.points.len() - 1
+                let i = self.points.len() - 1;
+                self.point_index.insert(name.to_string(), i);
+                i
             }
         };
         Ok(&self.points[idx])
     }
 
-    pub fn point(&self, name: &str) -> Result<&TaughtPoint, ControllerError> {
-        self.points
+    fn no_such_point(&self, name: &str) -> ControllerError {
+        // The error lists the known names; a long list is cut (the count says how many).
+        const SHOWN: usize = 20;
+        let mut known: Vec<String> = self
+            .points
             .iter()
-            .find(|p| p.name == name)
-            .ok_or_else(|| ControllerError::NoSuchPoint {
-                name: name.to_string(),
-                known: self.points.iter().map(|p| p.name.clone()).collect(),
-            })
+            .take(SHOWN)
+            .map(|p| p.name.clone())
+            .collect();
+        if self.points.len() > SHOWN {
+            known.push(format!("… {} more", self.points.len() - SHOWN));
+        }
+        ControllerError::NoSuchPoint {
+            name: name.to_string(),
+            known,
+            configurations: Vec::new(),
+        }
+    }
+
+    pub fn point(&self, name: &str) -> Result<&TaughtPoint, ControllerError> {
+        match self.point_index.get(name) {
+            Some(&i) => Ok(&self.points[i]),
+            None => Err(self.no_such_point(name)),
+        }
     }
 
     pub fn points(&self) -> &[TaughtPoint] {
@@ -912,15 +1206,23 @@ impl Controller {
     }
 
     pub fn remove_point(&mut self, name: &str) -> Result<TaughtPoint, ControllerError> {
-        let i = self
+        let Some(i) = self.point_index.remove(name) else {
+            return Err(self.no_such_point(name));
+        };
+        let p = self.points.remove(i);
+        for (k, q) in self.points[i..].iter().enumerate() {
+            self.point_index.insert(q.name.clone(), i + k);
+        }
+        Ok(p)
+    }
+
+    fn reindex_points(&mut self) {
+        self.point_index = self
             .points
             .iter()
-            .position(|p| p.name == name)
-            .ok_or_else(|| ControllerError::NoSuchPoint {
-                name: name.to_string(),
-                known: self.points.iter().map(|p| p.name.clone()).collect(),
-            })?;
-        Ok(self.points.remove(i))
+            .enumerate()
+            .map(|(i, p)| (p.name.clone(), i))
+            .collect();
     }
 
     /// The points as the text of a points file.
@@ -936,15 +1238,38 @@ impl Controller {
             let flange_tcp = crate::kinematics::tcp_pose(&model, q).ok()?;
             Some(base.inverse() * flange_tcp * model.tool.inverse() * tool)
         };
-        let pts = points_from_toml(text, origin, &self.model, &fk)?;
+        let (mut data, mut out) = (FkData::new(&model), Vec::new());
+        let label = std::cell::RefCell::new(|q: &[Real]| {
+            config_of(&model, self.ik.as_ref(), &mut data, &mut out, q).label()
+        });
+        let label = |q: &[Real]| (label.borrow_mut())(q);
+        let pts = points_from_toml(text, origin, &self.model, &fk, &label)?;
         let n = pts.len();
         self.points = pts;
+        self.reindex_points();
         Ok(n)
     }
 
-    /// A target for a taught point: its joints (a PTP there arrives exactly as taught).
+    /// A target by name: a taught point's joints (a PTP there arrives exactly as taught),
+    /// else a named configuration of the robot file (`"home"`, `"zero"`). Taught points come
+    /// first, as on a pendant, where the program's points shadow the robot's presets.
     pub fn point_target(&self, name: &str) -> Result<Target, ControllerError> {
-        Ok(Target::Joints(self.point(name)?.joints.clone()))
+        if let Some(p) = self.points.iter().find(|p| p.name == name) {
+            return Ok(Target::Joints(p.joints.clone()));
+        }
+        if let Some(q) = self.model.configuration(name) {
+            return Ok(Target::Joints(q.to_vec()));
+        }
+        Err(ControllerError::NoSuchPoint {
+            name: name.to_string(),
+            known: self.points.iter().map(|p| p.name.clone()).collect(),
+            configurations: self
+                .model
+                .configurations
+                .iter()
+                .map(|(n, _)| n.clone())
+                .collect(),
+        })
     }
 
     // ---------------------------------------------------------------- internals
@@ -984,16 +1309,26 @@ impl Controller {
         e
     }
 
-    /// Advances one cycle to joints `q` (velocities and accelerations by backward
-    /// differences), informing observers and the recording; true when an observer holds
-    /// the motion here ([`CycleObserver::hold`]).
-    fn emit(&mut self, q: &[Real]) -> bool {
+    /// Advances one cycle to joints `q` with the planned velocities and accelerations
+    /// `rates` (the profile's values at this cycle's time; `None`: backward differences),
+    /// informing observers and the recording; true when an observer holds the motion here
+    /// ([`CycleObserver::hold`]).
+    fn emit(&mut self, q: &[Real], rates: Option<(&[Real], &[Real])>) -> bool {
         let dt = self.cycle_time;
-        for (i, &qi) in q.iter().enumerate() {
-            let v = (qi - self.q[i]) / dt;
-            self.qdd[i] = (v - self.qd[i]) / dt;
-            self.qd[i] = v;
-            self.q[i] = qi;
+        match rates {
+            Some((qd, qdd)) => {
+                self.q.copy_from_slice(q);
+                self.qd.copy_from_slice(qd);
+                self.qdd.copy_from_slice(qdd);
+            }
+            None => {
+                for (i, &qi) in q.iter().enumerate() {
+                    let v = (qi - self.q[i]) / dt;
+                    self.qdd[i] = (v - self.qd[i]) / dt;
+                    self.qd[i] = v;
+                    self.q[i] = qi;
+                }
+            }
         }
         self.time += dt;
         if self.deferred {
@@ -1020,6 +1355,39 @@ impl Controller {
         self.qd.iter_mut().for_each(|v| *v = 0.0);
         self.qdd.iter_mut().for_each(|v| *v = 0.0);
     }
+}
+
+/// Configuration label of joints `q` by the closed form `ik` (empty without one): the label
+/// of the solution nearest `q`, with `q`'s own turns.
+fn config_of(
+    model: &RobotModel,
+    ik: Option<&AnalyticIk>,
+    fk: &mut FkData,
+    out: &mut Vec<IkSolution>,
+    q: &[Real],
+) -> Config {
+    let Some(ik) = ik else {
+        return Config::default();
+    };
+    let Ok(_) = forward_kinematics(model, fk, q) else {
+        return Config::default();
+    };
+    let target = fk.world_from_tcp;
+    if ik.solve(model, &target, Expand::OnePerBranch, out).is_err() {
+        return Config::default();
+    }
+    out.iter()
+        .min_by(|a, b| {
+            plan::wrapped_distance(&a.joints, q).total_cmp(&plan::wrapped_distance(&b.joints, q))
+        })
+        .map(|s| Config {
+            turns: q
+                .iter()
+                .map(|v| crate::kinematics::ik::turn_of(*v))
+                .collect(),
+            ..s.config.clone()
+        })
+        .unwrap_or_default()
 }
 
 /// Length of a joint-space step (rad / m, Euclidean): the path fraction of a collision is

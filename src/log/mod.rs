@@ -64,7 +64,10 @@ mod writer;
 
 pub use channels::{channels, ChannelDef, Latch, TcpState, Topic};
 pub use live::{LiveError, LiveServer};
-pub use read::{export_csv, info, recover, ChannelInfo, FileInfo, Recovered};
+pub use read::{
+    describe_error, export_csv, export_csv_to, info, recover, ChannelInfo, Damage, Exported,
+    FileInfo, Recovered, Skipped, MAX_RECORD_BYTES,
+};
 pub use samples::{read_samples, CycleSample, MoveSpan, Samples, TaughtSample};
 
 use crate::geometry::Shape;
@@ -86,6 +89,9 @@ pub enum LogError {
     Write { path: PathBuf, message: String },
     #[error("{path}: cannot read recording: {message}")]
     Read { path: PathBuf, message: String },
+    /// An output that would destroy an input (it is the input, also through a link).
+    #[error("{path}: refused: {message}")]
+    Refused { path: PathBuf, message: String },
     #[error("{path}: no channel with topic {topic:?} (topics: {known})")]
     NoSuchTopic {
         path: PathBuf,

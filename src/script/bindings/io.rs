@@ -133,7 +133,7 @@ fn wait_in(
     }
     let deadline = {
         let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
-        o.timeout.map(|t| g.cell.time() + t)
+        deadline_of(&g.cell, o.timeout, "wait_in")?
     };
     let (ended, waited) = tasks::block(
         c,
@@ -186,7 +186,7 @@ fn wait_until(c: &SharedCell, ctx: &NativeCallContext, f: &FnPtr, m: &Map) -> Fa
     }
     let deadline = {
         let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
-        o.timeout.map(|t| g.cell.time() + t)
+        deadline_of(&g.cell, o.timeout, "wait_until")?
     };
     let (ended, waited) = tasks::block(c, Some(ctx), Wait::Condition { deadline }, line, Some(f))?;
     let timed_out = ended == Ended::TimedOut;
@@ -208,6 +208,27 @@ fn wait_until(c: &SharedCell, ctx: &NativeCallContext, f: &FnPtr, m: &Map) -> Fa
     Ok(!timed_out)
 }
 
+/// The clock time a wait with `timeout` ends at, if it has one; an error when it lies past
+/// the program's simulated-time limit (the wait would only end there with that error).
+fn deadline_of(
+    cell: &crate::cell::Cell,
+    timeout: Option<Real>,
+    what: &str,
+) -> Fallible<Option<Real>> {
+    let Some(t) = timeout else {
+        return Ok(None);
+    };
+    let (now, limit) = (cell.time(), cell.time_limit());
+    if now + t > limit * (1.0 + 1e-12) {
+        return Err(fail(format!(
+            "{what}: a timeout of {} s would pass the program's simulated-time limit of {} s (the clock is at {now:.3} s); raise it with --max-sim-time",
+            crate::math::fmt_real(t),
+            crate::math::fmt_real(limit)
+        )));
+    }
+    Ok(Some(now + t))
+}
+
 /// A robot's model, base, tool and start joints from a script map or a cell file.
 fn build_robot(
     g: &mut super::controller::Cell,
@@ -222,6 +243,7 @@ fn build_robot(
     // frame too (its user frame starts as its own base, as $BASE = $ROBROOT on a KUKA).
     m.base = base * m.base;
     let mut c = Controller::new(m);
+    lift(c.set_time_limit(g.max_sim_time))?;
     lift(c.set_base(base))?;
     if let Some(t) = tool {
         lift(c.set_tool(t))?;
@@ -747,7 +769,7 @@ pub fn register(engine: &mut Engine, cell: SharedCell) {
             if !free {
                 end_blend(&c)?;
             }
-            let deadline = o.timeout.map(|t| c.borrow().cell.time() + t);
+            let deadline = deadline_of(&c.borrow().cell, o.timeout, "enter_zone")?;
             let (ended, waited) = tasks::block(
                 &c,
                 Some(&ctx),
@@ -858,7 +880,7 @@ fn declare(c: &SharedCell, name: &str, kind: &str, m: &Map) -> Fallible<()> {
 fn load_cell(c: &SharedCell, ctx: &NativeCallContext, file: &str) -> Fallible<rhai::INT> {
     let (spec, path) = {
         let g = c.try_borrow().map_err(|_| fail("controller busy"))?;
-        let path = g.program_file(file)?;
+        let path = g.program_path(file, "toml", "cell file", crate::files::Access::Read)?;
         (lift(crate::cell::load_cell(&path))?, path)
     };
     let mut programs = Vec::new();
