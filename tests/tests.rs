@@ -49,3 +49,5 @@ mod hardening;
 mod fuzz;
 // Pictures: robot drawings, workspace maps and plots, read back from the SVG and PNG files.
 mod picture;
+// Off-line programming: export to URScript and read back, cycle for cycle.
+mod export;

@@ -1231,8 +1231,12 @@ pub fn finish(cell: &SharedCell) -> crate::script::RunReport {
             time: Some(c.time()),
             tasks,
             cell_time: Some(g.cell.time()),
+            cell: Some(g.cell.run_record()),
         },
-        None => Default::default(),
+        None => crate::script::RunReport {
+            cell: Some(g.cell.run_record()),
+            ..Default::default()
+        },
     }
 }
 
@@ -1451,6 +1455,7 @@ fn run_move_inner(
                             spec: Box::new(r.spec.clone()),
                             config,
                             duration: r.duration,
+                            zone_used: r.zone,
                             line,
                         };
                         g.cell.record(&task, step);
@@ -1460,6 +1465,14 @@ fn run_move_inner(
                     r
                 }
                 Err(e) => {
+                    if resume.is_none() {
+                        let step = Step::Failed {
+                            command: ctx.fn_name().to_string(),
+                            message: error_text(&e),
+                            line,
+                        };
+                        g.cell.record(&task, step);
+                    }
                     super::advice::tell(&mut g);
                     drop(g);
                     // The cycles before the failure still run on the clock.
