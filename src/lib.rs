@@ -10,6 +10,7 @@
 //! | [`world`]      | the robot cell: scene files, link capsules, collision queries (parry3d) |
 //! | [`controller`] | the teach-in controller: moves, zones, taught points, cycle observers  |
 //! | [`cell`]       | several robots on one clock: signals, devices, triggers, barriers, zones |
+//! | [`export`]     | executed programs written as robot languages and read back (above `cell`) |
 //! | [`log`]        | MCAP recording and the live Foxglove view, info, CSV export, recovery, samples (the only layer naming mcap and the Foxglove SDK) |
 //! | [`record`]     | the controller observer that feeds recordings and the live view (FK of every frame, pacing) |
 //! | [`picture`]    | headless SVG/PNG drawings and plots from plain data (the only layer naming tiny-skia) |
@@ -30,6 +31,7 @@
 pub mod cell;
 pub mod controller;
 pub mod depict;
+pub mod export;
 pub mod files;
 pub mod fuzz;
 pub mod geometry;

@@ -51,3 +51,5 @@ mod fuzz;
 mod picture;
 // URDF robots against k and the TOML robots, convert, negative axes, bad input, fuzzing.
 mod urdf;
+// Off-line programming: export to URScript and read back, cycle for cycle.
+mod export;

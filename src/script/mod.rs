@@ -103,6 +103,9 @@ pub struct ScriptOptions {
     pub log: Option<PathBuf>,
     /// Recording rates, for `log`, `start_log()` and the live view.
     pub log_rate: RecordRate,
+    /// Keep every robot's joints at every cycle in the report ([`RunReport::cell`]), for
+    /// comparing runs (`robosim export` reads its output back and compares).
+    pub trace: bool,
     /// Wall-clock limit of one run, on top of the operation limit: past it the script stops
     /// at its next operation with "script stopped: timeout after S s".
     pub timeout: Option<Duration>,
@@ -124,6 +127,7 @@ impl Default for ScriptOptions {
             scene: None,
             log: None,
             log_rate: RecordRate::default(),
+            trace: false,
             timeout: None,
             constants: Vec::new(),
             live: None,
@@ -169,6 +173,8 @@ pub struct RunReport {
     pub tasks: Vec<TaskSummary>,
     /// The cell's clock at the end (s): its cycle time with several tasks.
     pub cell_time: Option<f64>,
+    /// What every robot executed (for export), with its trace when `trace` was asked for.
+    pub cell: Option<crate::cell::CellRun>,
 }
 
 /// How a task spent the cell's time.
@@ -274,6 +280,7 @@ fn run(
         let mut g = cell.borrow_mut();
         g.origin = origin.to_string();
         g.log_rate = opts.log_rate;
+        g.cell.set_trace(opts.trace);
         if let Some(view) = &opts.live {
             g.start_live(view);
         }
