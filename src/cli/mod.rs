@@ -565,3 +565,97 @@ pub fn robot_path_in(arg: &str, dir: &Path) -> anyhow::Result<PathBuf> {
         }
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use robosim::fuzz::{fuzz, test_duration, Target};
+
+    /// The command line as a fuzz target (issue 13): an input is split at whitespace into
+    /// arguments after `robosim` and parsed by clap with every value parser (`--max-operations`
+    /// ranges, `--max-sim-time`, `--size`, ...), then the free-form values robosim parses
+    /// itself (`--joints`, `--near`, `--shard`). Parse errors are the point; a panic is a
+    /// finding. Nothing is run: the commands' file handling is fuzzed by the library's targets.
+    struct CliArgs;
+
+    impl Target for CliArgs {
+        fn name(&self) -> &'static str {
+            "cli"
+        }
+        fn seeds(&self) -> Vec<Vec<u8>> {
+            [
+                "run scripts/pick_place.rhai --log pick_place.mcap --log-every 2",
+                "run scripts/pick_place.rhai --live 127.0.0.1:8765 --live-rate 2 --max-sim-time 60",
+                "repl --robot ur5 --max-operations 1000",
+                "check --jobs 2 --shard 1/2 --format jsonl --timeout 30 scripts",
+                "fk ur5 --joints 0,-1.57,1.57,0,0,0 --deg",
+                "ik ur5 --xyz 400,100,300 --ypr 0,180,0 --near 0,0,0,0,0,0 --all",
+                "ik ur5 --pose-json [[1,0,0,0.4],[0,1,0,0],[0,0,1,0.3],[0,0,0,1]] --json",
+                "jacobian ur5 --joints 0.1,0.2,0.3,0.4,0.5,0.6",
+                "draw ur5 --joints 0,0,0,0,0,0 --view top --size 900x720 -o x.svg",
+                "plot x.mcap --what tcp -o x.png",
+                "workspace planar_3r --plane xy --cells 50",
+                "log export x.mcap --topic /joint_states --csv x.csv",
+                "export scripts/pick_place.rhai --to krl -o out",
+            ]
+            .iter()
+            .map(|s| s.as_bytes().to_vec())
+            .collect()
+        }
+        fn words(&self) -> &'static [&'static str] {
+            &[
+                "--joints",
+                "--deg",
+                "--near",
+                "--shard",
+                "--jobs",
+                "--timeout",
+                "--size",
+                "--max-operations",
+                "--max-sim-time",
+                "--log-every",
+                "--live-rate",
+                "--view",
+                "--cells",
+                "--plane",
+                "-o",
+                "--to",
+                "--format",
+                "0",
+                "-1",
+                "1e308",
+                "nan",
+                "inf",
+                "2/0",
+                "0x0",
+                "max",
+            ]
+        }
+        fn run(&mut self, input: &[u8]) {
+            let text = String::from_utf8_lossy(input);
+            let args: Vec<&str> = std::iter::once("robosim")
+                .chain(text.split_whitespace())
+                .collect();
+            let _ = Cli::try_parse_from(&args);
+            for w in args.windows(2) {
+                match w[0] {
+                    "--joints" | "--near" => {
+                        let _ = joints::parse_joints(w[0], w[1]);
+                    }
+                    "--shard" => {
+                        let _ = check::Shard::parse(w[1]);
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fuzz_the_command_line_parsers() {
+        let report = fuzz(&mut CliArgs, test_duration(3.0), u64::MAX, 0x00C0_FFEE);
+        eprintln!("{}", report.describe());
+        assert!(report.executions > 1000, "{}", report.describe());
+        assert!(report.clean(), "{}", report.describe());
+    }
+}
