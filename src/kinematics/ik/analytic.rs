@@ -49,7 +49,8 @@ pub enum Expand {
     /// One solution per configuration branch: each joint wrapped to (−π, π] if that is
     /// inside its limits, else the 2π-equivalent inside the limits closest to 0.
     OnePerBranch,
-    /// Every combination of 2π-equivalent joint values inside the limits is its own solution.
+    /// Every combination of 2π-equivalent joint values inside the limits is its own solution,
+    /// at most [`MAX_EXPANDED`] per branch (then the values nearest zero).
     AllTurns,
 }
 
@@ -59,6 +60,9 @@ const MAX_BRANCHES: usize = 8;
 const MAX_DOF: usize = 6;
 /// Most 2π-equivalent values of one joint (see [`turn_range`]).
 const MAX_TURNS: usize = 17;
+/// Most 2π-equivalent solutions [`Expand::AllTurns`] lists per branch (4⁶: every joint of
+/// a 6-axis arm over four turns); beyond it, the turns nearest zero.
+pub const MAX_EXPANDED: usize = 4096;
 
 #[derive(Debug, Clone, Copy)]
 struct Branch {
@@ -1354,6 +1358,28 @@ fn expand_turns(
     if counts[..dof].contains(&0) {
         return put_solution(model, b, out, used, q.iter().copied());
     }
+    // Joints that turn many times (limits of ±360 rad, URDF `continuous` joints) would give
+    // up to 17⁶ combinations per branch: keep at most MAX_EXPANDED, dropping the candidates
+    // farthest from zero of the joint with the most until the product fits.
+    loop {
+        let product = counts[..dof]
+            .iter()
+            .try_fold(1usize, |p, &c| p.checked_mul(c))
+            .unwrap_or(usize::MAX);
+        if product <= MAX_EXPANDED {
+            break;
+        }
+        let (widest, _) = counts[..dof]
+            .iter()
+            .enumerate()
+            .max_by_key(|(i, &c)| (c, std::cmp::Reverse(*i)))
+            .unwrap_or((0, &1));
+        let (c, n) = (&mut candidates[widest], &mut counts[widest]);
+        if c[0].abs() > c[*n - 1].abs() {
+            c.copy_within(1..*n, 0);
+        }
+        *n -= 1;
+    }
     let mut idx = [0usize; MAX_DOF];
     let mut used = used;
     loop {
@@ -1614,6 +1640,57 @@ mod tests {
                     branch_value(&j, v),
                     by_candidates(&j, v),
                     "{v} in [{min}, {max}]"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn all_turns_of_joints_that_turn_many_times_stay_bounded() {
+        // The fuzzer's slow robot file: a UR5 whose limits say ±360 in a file of radians,
+        // 115 turns a joint; before the cap, --all tried 17⁶ combinations per branch.
+        let mut model = shipped("ur5");
+        for j in &mut model.joints {
+            j.limits = Range {
+                min: -360.0,
+                max: 360.0,
+            };
+        }
+        let q = [0.3, -1.2, 1.1, -0.8, 0.9, 0.4];
+        let target = crate::kinematics::tcp_pose(&model, &q).unwrap();
+        let solver = AnalyticIk::new(&model).unwrap();
+        let mut out = Vec::new();
+        solver
+            .solve(&model, &target, Expand::AllTurns, &mut out)
+            .unwrap();
+        let mut one = Vec::new();
+        solver
+            .solve(&model, &target, Expand::OnePerBranch, &mut one)
+            .unwrap();
+        assert_eq!(out.len(), one.len() * MAX_EXPANDED);
+        for s in &out {
+            let back = crate::kinematics::tcp_pose(&model, &s.joints).unwrap();
+            assert!(
+                (back.to_homogeneous() - target.to_homogeneous())
+                    .abs()
+                    .max()
+                    < 1e-9
+            );
+        }
+        // Four 2π-equivalent values of each joint per branch (4⁶ = MAX_EXPANDED), the ones
+        // nearest zero of those listed: consecutive turns, so they span three turns.
+        for b in 0..one.len() {
+            for k in 0..6 {
+                let mut v: Vec<Real> = out[b * MAX_EXPANDED..(b + 1) * MAX_EXPANDED]
+                    .iter()
+                    .map(|s| s.joints[k])
+                    .collect();
+                v.sort_by(|a, b| a.total_cmp(b));
+                v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+                assert_eq!(v.len(), 4, "joint {k}: {v:?}");
+                assert!(
+                    (v[3] - v[0] - 3.0 * 2.0 * PI).abs() < 1e-9,
+                    "joint {k}: {v:?}"
                 );
             }
         }
