@@ -167,6 +167,15 @@ impl Item {
         self.data.push((name.to_string(), value.to_string()));
         self
     }
+
+    /// Turns a text by `degrees` about its anchor point (negative: counter-clockwise, as SVG's
+    /// `rotate` with y down); other elements are left as they are.
+    pub fn rotated(&mut self, degrees: f64) -> &mut Item {
+        if let Prim::Text { rotate, .. } = &mut self.prim {
+            *rotate = degrees;
+        }
+        self
+    }
 }
 
 /// A picture: its size in pixels, a white background and the elements in paint order.
@@ -223,6 +232,37 @@ impl Canvas {
     }
 
     /// A line of text in `color`.
+    /// The titles of a plot area's axes (`left`, `top`, `width`, `height` in pixels): the
+    /// horizontal one 36 px below the area, the vertical one turned, `gap` px left of it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn axis_titles(
+        &mut self,
+        left: f64,
+        top: f64,
+        width: f64,
+        height: f64,
+        gap: f64,
+        horizontal: &str,
+        vertical: &str,
+        color: Color,
+    ) {
+        self.text(
+            [left + width / 2.0, top + height + 36.0],
+            horizontal,
+            11.0,
+            Anchor::Middle,
+            color,
+        );
+        self.text(
+            [left - gap, top + height / 2.0],
+            vertical,
+            11.0,
+            Anchor::Middle,
+            color,
+        )
+        .rotated(-90.0);
+    }
+
     pub fn text(
         &mut self,
         at: P2,

@@ -274,16 +274,14 @@ impl Panel {
                 .iter()
                 .map(|v| text_width(&tick_label(*v, &yt), 10.0))
                 .fold(0.0, Real::max);
-            let item = c.text(
+            c.text(
                 [self.x - lw - 10.0, self.y + self.h / 2.0],
                 title,
                 11.0,
                 Anchor::Middle,
                 TEXT,
-            );
-            if let super::canvas::Prim::Text { rotate, .. } = &mut item.prim {
-                *rotate = -90.0;
-            }
+            )
+            .rotated(-90.0);
         }
         xt
     }
@@ -377,16 +375,14 @@ fn move_lines(c: &mut Canvas, p: &Panel, moves: &[MoveMark], labels: bool) {
         .class("move")
         .data("time", m.time);
         if labels {
-            let item = c.text(
+            c.text(
                 [x + 3.0, p.y - 4.0],
                 m.label.clone(),
                 9.0,
                 Anchor::Start,
                 MOVE,
-            );
-            if let super::canvas::Prim::Text { rotate, .. } = &mut item.prim {
-                *rotate = -45.0;
-            }
+            )
+            .rotated(-45.0);
         }
     }
 }

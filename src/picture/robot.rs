@@ -535,23 +535,16 @@ fn draw_frame_axes(
     }
     c.rect(left, top, aw, ah, Style::stroke(FRAME_LINE, 1.0))
         .class("plot-area");
-    c.text(
-        [left + aw / 2.0, top + ah + 36.0],
-        format!("{un} (m)"),
-        11.0,
-        Anchor::Middle,
+    c.axis_titles(
+        left,
+        top,
+        aw,
+        ah,
+        44.0,
+        &format!("{un} (m)"),
+        &format!("{vn} (m)"),
         TEXT,
     );
-    let item = c.text(
-        [left - 44.0, top + ah / 2.0],
-        format!("{vn} (m)"),
-        11.0,
-        Anchor::Middle,
-        TEXT,
-    );
-    if let super::canvas::Prim::Text { rotate, .. } = &mut item.prim {
-        *rotate = -90.0;
-    }
 }
 
 /// The world frame at the origin: thin arrows labelled x, y, z.

@@ -237,22 +237,15 @@ pub fn draw_workspace(map: &WorkspaceMap) -> Result<Canvas, PictureError> {
     .data("t1", u0 + span)
     .data("v0", v0)
     .data("v1", v0 + span);
-    c.text(
-        [left + size / 2.0, top + size + 36.0],
-        format!("{un} (m)"),
-        11.0,
-        Anchor::Middle,
+    c.axis_titles(
+        left,
+        top,
+        size,
+        size,
+        46.0,
+        &format!("{un} (m)"),
+        &format!("{vn} (m)"),
         TEXT,
     );
-    let item = c.text(
-        [left - 46.0, top + size / 2.0],
-        format!("{vn} (m)"),
-        11.0,
-        Anchor::Middle,
-        TEXT,
-    );
-    if let super::canvas::Prim::Text { rotate, .. } = &mut item.prim {
-        *rotate = -90.0;
-    }
     Ok(c)
 }
